@@ -1,0 +1,312 @@
+"""2D geometry of panel edges and outlines: pure functions of numbers.
+
+Conventions (GarmentCode's): a panel lives in its local 2D frame, y up, cm.
+An edge runs from ``start`` to ``end``. Bezier controls are stored
+edge-relative: with ``d = end - start`` and ``perp = (-d.y, d.x)`` (d turned 90
+degrees to the left), the absolute point of ``(u, v)`` is
+``start + u * d + v * perp``. A circular arc is SVG-like: radius, ``large_arc``
+and ``right`` (the arc bulges to the right of start -> end, so it is traversed
+counter-clockwise about its centre).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from aipparel.pattern.spec import Circle, Cubic, Curvature, Edge, Panel, Quadratic
+
+# Gauss-Legendre nodes on [0, 1]; exact for the polynomial integrands of areas.
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+_GL_T = 0.5 * (_GL_X + 1.0)
+_GL_W = 0.5 * _GL_W
+
+
+def _as_point(p) -> np.ndarray:
+    return np.asarray(p, dtype=float)
+
+
+# --------------------------------------------------------------------------- relative <-> absolute
+
+
+def rel_to_abs(start, end, uv) -> np.ndarray:
+    """Edge-relative (u, v) -> absolute point; ``uv`` may be (2,) or (N, 2)."""
+    s, e, uv = _as_point(start), _as_point(end), np.asarray(uv, dtype=float)
+    d = e - s
+    perp = np.array([-d[1], d[0]])
+    return s + uv[..., :1] * d + uv[..., 1:2] * perp
+
+
+def abs_to_rel(start, end, point) -> np.ndarray:
+    """Absolute point -> edge-relative (u, v); the inverse of :func:`rel_to_abs`."""
+    s, e, p = _as_point(start), _as_point(end), np.asarray(point, dtype=float)
+    d = e - s
+    dd = float(d @ d)
+    if dd == 0.0:
+        raise ValueError("edge of zero length has no relative frame")
+    perp = np.array([-d[1], d[0]])
+    rel = p - s
+    return np.stack([rel @ d / dd, rel @ perp / dd], axis=-1)
+
+
+def bezier_controls(start, end, curvature: Quadratic | Cubic) -> np.ndarray:
+    """All control points of the Bezier in absolute coordinates, (3, 2) or (4, 2)."""
+    s, e = _as_point(start), _as_point(end)
+    rel = (
+        [curvature.control]
+        if isinstance(curvature, Quadratic)
+        else [curvature.control1, curvature.control2]
+    )
+    inner = rel_to_abs(s, e, np.array(rel, dtype=float))
+    return np.vstack([s, inner, e])
+
+
+# --------------------------------------------------------------------------- circular arcs
+
+
+@dataclass(frozen=True)
+class Arc:
+    """A circular arc as centre, radius, start angle and signed sweep (radians)."""
+
+    center: np.ndarray
+    radius: float
+    theta0: float
+    sweep: float  # > 0 counter-clockwise
+
+    def point(self, t) -> np.ndarray:
+        a = self.theta0 + self.sweep * np.asarray(t, dtype=float)
+        return self.center + self.radius * np.stack([np.cos(a), np.sin(a)], axis=-1)
+
+    @property
+    def length(self) -> float:
+        return abs(self.sweep) * self.radius
+
+
+def arc_geometry(start, end, radius: float, large_arc: bool, right: bool) -> Arc:
+    """Centre and sweep of an SVG-style arc. A radius below half the chord is
+    raised to half the chord (what SVG renderers do); :func:`validate` flags it."""
+    s, e = _as_point(start), _as_point(end)
+    d = e - s
+    chord = float(np.hypot(*d))
+    if chord == 0.0:
+        raise ValueError("arc between coincident points")
+    r = max(float(radius), chord / 2)
+    h = math.sqrt(max(r * r - chord * chord / 4, 0.0))
+    n_left = np.array([-d[1], d[0]]) / chord
+    side = (1.0 if right else -1.0) * (-1.0 if large_arc else 1.0)
+    center = (s + e) / 2 + n_left * h * side
+    half = math.asin(min(chord / (2 * r), 1.0))
+    span = 2 * math.pi - 2 * half if large_arc else 2 * half
+    sweep = span if right else -span
+    theta0 = math.atan2(s[1] - center[1], s[0] - center[0])
+    return Arc(center, r, theta0, sweep)
+
+
+def arc_apex(start, end, radius: float, large_arc: bool, right: bool) -> np.ndarray:
+    """The arc's point farthest from its chord (its middle)."""
+    return arc_geometry(start, end, radius, large_arc, right).point(0.5)
+
+
+def arc_from_apex(start, end, apex) -> Circle:
+    """(start, end, apex point) -> Circle(radius, large_arc, right); inverse of :func:`arc_apex`.
+
+    Raises ValueError when the three points are collinear (a straight edge).
+    """
+    s, e, p = _as_point(start), _as_point(end), _as_point(apex)
+    d = e - s
+    q = p - s
+    cross = d[0] * q[1] - d[1] * q[0]
+    if abs(cross) <= 1e-12 * max(float(d @ d), float(q @ q), 1e-300):
+        raise ValueError("apex lies on the chord: the edge is straight")
+    # circumcentre of s, e, p
+    a2 = float(d @ d)
+    b2 = float(q @ q)
+    denom = 2 * cross
+    cx = (q[1] * a2 - d[1] * b2) / denom  # centre relative to start
+    cy = (d[0] * b2 - q[0] * a2) / denom
+    radius = float(np.hypot(cx, cy))
+    right = cross < 0  # apex on the right of start -> end
+    sagitta = abs(cross) / math.sqrt(a2)  # distance apex -> chord line
+    large = sagitta > radius
+    return Circle(radius, bool(large), bool(right))
+
+
+# --------------------------------------------------------------------------- evaluation
+
+
+def edge_point(start, end, curvature: Curvature | None, t) -> np.ndarray:
+    """Point(s) on the edge at parameter t in [0, 1]; (2,) or (N, 2)."""
+    s, e = _as_point(start), _as_point(end)
+    t = np.asarray(t, dtype=float)
+    if curvature is None:
+        return s + t[..., None] * (e - s)
+    if isinstance(curvature, Circle):
+        return arc_geometry(s, e, curvature.radius, curvature.large_arc, curvature.right).point(t)
+    cp = bezier_controls(s, e, curvature)
+    return _bezier(cp, t)
+
+
+def _bezier(cp: np.ndarray, t: np.ndarray) -> np.ndarray:
+    t = t[..., None]
+    u = 1.0 - t
+    if len(cp) == 3:
+        return u * u * cp[0] + 2 * u * t * cp[1] + t * t * cp[2]
+    return u**3 * cp[0] + 3 * u * u * t * cp[1] + 3 * u * t * t * cp[2] + t**3 * cp[3]
+
+
+def _bezier_derivative(cp: np.ndarray, t: np.ndarray) -> np.ndarray:
+    t = t[..., None]
+    u = 1.0 - t
+    if len(cp) == 3:
+        return 2 * u * (cp[1] - cp[0]) + 2 * t * (cp[2] - cp[1])
+    return 3 * u * u * (cp[1] - cp[0]) + 6 * u * t * (cp[2] - cp[1]) + 3 * t * t * (cp[3] - cp[2])
+
+
+def edge_length(start, end, curvature: Curvature | None) -> float:
+    """Exact length: closed form for lines and arcs, adaptive quadrature for Beziers."""
+    s, e = _as_point(start), _as_point(end)
+    if curvature is None:
+        return float(np.hypot(*(e - s)))
+    if isinstance(curvature, Circle):
+        if np.array_equal(s, e):
+            return 0.0
+        return arc_geometry(s, e, curvature.radius, curvature.large_arc, curvature.right).length
+    cp = bezier_controls(s, e, curvature)
+    return _bezier_length(cp, 0.0, 1.0, _gl_speed_integral(cp, 0.0, 1.0), 0)
+
+
+# 16-point Gauss-Legendre on [0, 1] for the adaptive Bezier length
+_LX, _LW = np.polynomial.legendre.leggauss(16)
+_LT, _LW = 0.5 * (_LX + 1.0), 0.5 * _LW
+
+
+def _gl_speed_integral(cp: np.ndarray, a: float, b: float) -> float:
+    t = a + (b - a) * _LT
+    d = _bezier_derivative(cp, t)
+    return float((b - a) * np.sum(_LW * np.hypot(d[:, 0], d[:, 1])))
+
+
+def _bezier_length(cp: np.ndarray, a: float, b: float, whole: float, depth: int) -> float:
+    """Adaptive Gauss-Legendre: split until the halves agree with the whole to 1e-12
+    relative (a cusp, where the speed has a kink, only costs a few more levels)."""
+    m = 0.5 * (a + b)
+    left = _gl_speed_integral(cp, a, m)
+    right = _gl_speed_integral(cp, m, b)
+    if abs(left + right - whole) <= 1e-12 * max(abs(whole), 1e-300) or depth >= 30:
+        return left + right
+    return _bezier_length(cp, a, m, left, depth + 1) + _bezier_length(cp, m, b, right, depth + 1)
+
+
+def curve_segments(start, end, curvature: Curvature | None, tolerance: float = 0.05) -> int:
+    """How many straight segments approximate the edge within about ``tolerance`` cm."""
+    if curvature is None:
+        return 1
+    if isinstance(curvature, Circle):
+        s, e = _as_point(start), _as_point(end)
+        if np.array_equal(s, e):
+            return 1
+        arc = arc_geometry(s, e, curvature.radius, curvature.large_arc, curvature.right)
+        # sagitta of a segment of angle a: r (1 - cos(a/2)) <= tol
+        step = 2 * math.acos(max(-1.0, 1 - tolerance / max(arc.radius, 1e-9)))
+        return int(min(max(math.ceil(abs(arc.sweep) / max(step, 1e-6)), 4), 256))
+    cp = bezier_controls(start, end, curvature)
+    # second-difference bound on the flattening error of a Bezier
+    dd = np.diff(cp, n=2, axis=0)
+    n = len(cp) - 1
+    bound = n * (n - 1) * float(np.max(np.hypot(dd[:, 0], dd[:, 1]))) / 8
+    return int(min(max(math.ceil(math.sqrt(bound / tolerance)), 4), 128))
+
+
+def sample_edge(start, end, curvature: Curvature | None, n: int | None = None) -> np.ndarray:
+    """``n + 1`` points from start to end inclusive (n segments; chosen when None)."""
+    if n is None:
+        n = curve_segments(start, end, curvature)
+    return edge_point(start, end, curvature, np.linspace(0.0, 1.0, n + 1))
+
+
+# --------------------------------------------------------------------------- panels
+
+
+def edge_ends(panel: Panel, edge: Edge) -> tuple[np.ndarray, np.ndarray]:
+    v = panel.vertices
+    return _as_point(v[edge.start]), _as_point(v[edge.end])
+
+
+def panel_edge_length(panel: Panel, index: int) -> float:
+    edge = panel.edges[index]
+    s, e = edge_ends(panel, edge)
+    return edge_length(s, e, edge.curvature)
+
+
+def edge_polyline(panel: Panel, index: int, tolerance: float = 0.05) -> np.ndarray:
+    """The edge as a polyline from its start vertex to its end vertex, (n + 1, 2)."""
+    edge = panel.edges[index]
+    s, e = edge_ends(panel, edge)
+    n = curve_segments(s, e, edge.curvature, tolerance)
+    return edge_point(s, e, edge.curvature, np.linspace(0.0, 1.0, n + 1))
+
+
+def panel_outline(panel: Panel, tolerance: float = 0.05) -> np.ndarray:
+    """The closed outline as an (M, 2) polygon (first point not repeated)."""
+    parts = []
+    for edge in panel.edges:
+        s, e = edge_ends(panel, edge)
+        if edge.curvature is None:
+            parts.append(s[None])
+        else:
+            n = curve_segments(s, e, edge.curvature, tolerance)
+            parts.append(edge_point(s, e, edge.curvature, np.linspace(0.0, 1.0, n + 1)[:-1]))
+    if not parts:
+        return np.zeros((0, 2))
+    return np.vstack(parts)
+
+
+def _edge_area_term(s: np.ndarray, e: np.ndarray, curvature: Curvature | None) -> float:
+    """Integral of (x dy - y dx) along the edge (twice its signed-area contribution)."""
+    if curvature is None:
+        return float(s[0] * e[1] - e[0] * s[1])
+    if isinstance(curvature, Circle):
+        if np.array_equal(s, e):
+            return 0.0
+        arc = arc_geometry(s, e, curvature.radius, curvature.large_arc, curvature.right)
+        cx, cy = arc.center
+        r, a0, a1 = arc.radius, arc.theta0, arc.theta0 + arc.sweep
+        return float(
+            r * (cx * (math.sin(a1) - math.sin(a0)) - cy * (math.cos(a1) - math.cos(a0)))
+            + r * r * arc.sweep
+        )
+    cp = bezier_controls(s, e, curvature)
+    p = _bezier(cp, _GL_T)
+    d = _bezier_derivative(cp, _GL_T)
+    return float(np.sum(_GL_W * (p[:, 0] * d[:, 1] - p[:, 1] * d[:, 0])))
+
+
+def panel_signed_area(panel: Panel) -> float:
+    """Exact signed area (cm^2) enclosed by the edge loop; > 0 counter-clockwise."""
+    total = 0.0
+    for edge in panel.edges:
+        s, e = edge_ends(panel, edge)
+        total += _edge_area_term(s, e, edge.curvature)
+    return 0.5 * total
+
+
+def panel_area(panel: Panel) -> float:
+    return abs(panel_signed_area(panel))
+
+
+def panel_orientation(panel: Panel) -> int:
+    """+1 counter-clockwise, -1 clockwise, 0 degenerate."""
+    a = panel_signed_area(panel)
+    return 0 if a == 0 else (1 if a > 0 else -1)
+
+
+def panel_bbox(panel: Panel, curves: bool = True) -> tuple[float, float, float, float]:
+    """(min_x, min_y, max_x, max_y) of the outline (curves included) or of the vertices."""
+    pts = panel_outline(panel) if curves else np.asarray(panel.vertices, dtype=float)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+
+
+def panel_perimeter(panel: Panel) -> float:
+    return sum(panel_edge_length(panel, i) for i in range(len(panel.edges)))

@@ -1,0 +1,120 @@
+"""3D placement of panels: Euler rotations, quaternions, the universal translation.
+
+Euler convention (the one the project uses everywhere): ``rotation`` is
+``[rx, ry, rz]`` in degrees, scipy's *intrinsic* ``"XYZ"`` sequence, i.e. the
+matrix ``R = Rx(rx) @ Ry(ry) @ Rz(rz)``. That is what GarmentCode writes. Its
+simulator reads the same numbers as ``Rz @ Ry @ Rx`` (extrinsic ``"xyz"``); the
+two agree whenever at most one angle is non-zero, which is every panel
+GarmentCode produces. A panel-local 2D point ``(x, y)`` lands at
+``R @ (x, y, 0) + translation``.
+
+Quaternions are scipy's scalar-last ``(x, y, z, w)``, sign fixed so that
+``w >= 0``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from aipparel.pattern.spec import Panel
+
+EULER_SEQUENCE = "XYZ"  # scipy intrinsic; R = Rx @ Ry @ Rz
+
+
+def rotation_matrix(euler_degrees) -> np.ndarray:
+    """3x3 rotation matrix of ``[rx, ry, rz]`` degrees: ``Rx @ Ry @ Rz`` (scipy's
+    intrinsic "XYZ"; written out because scipy's constructor costs 50x more)."""
+    rx, ry, rz = (math.radians(float(a)) for a in euler_degrees)
+    cx, sx, cy, sy, cz, sz = math.cos(rx), math.sin(rx), math.cos(ry), math.sin(ry), math.cos(rz), math.sin(rz)
+    return np.array(
+        [
+            [cy * cz, -cy * sz, sy],
+            [sx * sy * cz + cx * sz, -sx * sy * sz + cx * cz, -sx * cy],
+            [-cx * sy * cz + sx * sz, cx * sy * sz + sx * cz, cx * cy],
+        ]
+    )
+
+
+def euler_to_quaternion(euler_degrees) -> np.ndarray:
+    """``[rx, ry, rz]`` degrees -> unit quaternion (x, y, z, w) with w >= 0."""
+    q = Rotation.from_euler(EULER_SEQUENCE, np.asarray(euler_degrees, dtype=float), degrees=True).as_quat()
+    return canonical_quaternion(q)
+
+
+def quaternion_to_euler(quaternion) -> np.ndarray:
+    """Quaternion (x, y, z, w), any norm > 0 -> ``[rx, ry, rz]`` degrees (intrinsic XYZ)."""
+    q = np.asarray(quaternion, dtype=float)
+    if not np.all(np.isfinite(q)) or np.linalg.norm(q) < 1e-12:
+        raise ValueError(f"not a rotation quaternion: {q.tolist()}")
+    return Rotation.from_quat(q).as_euler(EULER_SEQUENCE, degrees=True)
+
+
+def canonical_quaternion(q) -> np.ndarray:
+    """Normalised, with the sign chosen so that w >= 0 (q and -q are one rotation)."""
+    q = np.asarray(q, dtype=float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(q[..., 3:4] < 0, -q, q)
+
+
+def quaternion_distance(q1, q2) -> float:
+    """L2 distance between unit quaternions, the smaller over the sign of one."""
+    a, b = canonical_quaternion(q1), canonical_quaternion(q2)
+    return float(min(np.linalg.norm(a - b), np.linalg.norm(a + b)))
+
+
+def to_world(panel: Panel, points2d) -> np.ndarray:
+    """Panel-local 2D points (N, 2) -> world 3D points (N, 3), in cm."""
+    pts = np.asarray(points2d, dtype=float).reshape(-1, 2)
+    rot = rotation_matrix(panel.rotation)
+    return pts @ rot[:, :2].T + np.asarray(panel.translation, dtype=float)
+
+
+def panel_normal(panel: Panel, orientation: int = 1) -> np.ndarray:
+    """World direction of the local +z axis (times ``orientation``, e.g. the loop's)."""
+    return rotation_matrix(panel.rotation)[:, 2] * (1.0 if orientation >= 0 else -1.0)
+
+
+# --------------------------------------------------------------------------- universal translation
+
+
+def _bbox_side_midpoints(vertices) -> np.ndarray:
+    """Mid-points of the four sides of the vertices' 2D box: top, bottom, left, right."""
+    v = np.asarray(vertices, dtype=float)
+    (x0, y0), (x1, y1) = v.min(axis=0), v.max(axis=0)
+    xm, ym = (x0 + x1) / 2, (y0 + y1) / 2
+    return np.array([[xm, y1], [xm, y0], [x0, ym], [x1, ym]])
+
+
+def _highest(points3d: np.ndarray) -> int:
+    """Index of the highest point; near-ties (1e-9 cm) go to the first, so the choice
+    depends on the rotation and the shape only, never on the translation."""
+    y = points3d[:, 1]
+    return int(np.flatnonzero(y >= y.max() - 1e-9)[0])
+
+
+def universal_translation(vertices, rotation, translation) -> np.ndarray:
+    """3D position of the panel's bounding-box side mid-point that is highest in 3D.
+
+    Unlike ``translation`` (the position of the local origin, which depends on
+    where the panel's frame happens to be), this point is a property of the
+    placed shape. Inverse: :func:`translation_from_universal`.
+    """
+    rot = rotation_matrix(rotation)
+    local = _bbox_side_midpoints(vertices) @ rot[:, :2].T
+    i = _highest(local)
+    return local[i] + np.asarray(translation, dtype=float)
+
+
+def translation_from_universal(vertices, rotation, universal) -> np.ndarray:
+    """The panel ``translation`` that puts its highest box mid-point at ``universal``."""
+    rot = rotation_matrix(rotation)
+    local = _bbox_side_midpoints(vertices) @ rot[:, :2].T
+    i = _highest(local)
+    return np.asarray(universal, dtype=float) - local[i]
+
+
+def panel_universal_translation(panel: Panel) -> np.ndarray:
+    return universal_translation(panel.vertices, panel.rotation, panel.translation)
