@@ -50,7 +50,8 @@ def flared_skirt(
 
     def waistband(name: str, z: float, ry: float, tx: float) -> Panel:
         vertices = ((0.0, 0.0), (w, 0.0), (w, band), (0.0, band))
-        edges = (Edge(0, 1), Edge(1, 2), Edge(2, 3), Edge(3, 0))
+        dip = 0.04 * 2 * ww / w  # follows the skirt's curved waist
+        edges = (Edge(0, 1, Quadratic((0.5, -dip))), Edge(1, 2), Edge(2, 3, Quadratic((0.5, dip))), Edge(3, 0))
         return Panel(name, vertices, edges, (tx, waist_height, z), (0.0, ry, 0.0), "body")
 
     panels = {
