@@ -150,7 +150,10 @@ class Pattern:
         return to_spec(self)
 
     def to_json(self, indent: int | None = 2) -> str:
-        return json.dumps(self.to_spec(), indent=indent, allow_nan=False)
+        """JSON text; indented (short number lists kept on one line) or compact."""
+        if indent is None:
+            return json.dumps(self.to_spec(), allow_nan=False)
+        return _dump_indented(self.to_spec(), indent, 0)
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the specification JSON atomically (temp file + rename)."""
@@ -189,7 +192,21 @@ def _number(value: Any, path: str) -> Number:
     return value
 
 
+def _fast_numbers(value: Any, n: int) -> bool:
+    """True when ``value`` is a list of ``n`` finite in-range ints/floats (the
+    common case, checked without building JSON paths; NaN fails the comparison)."""
+    if type(value) is not list or len(value) != n:
+        return False
+    for v in value:
+        t = type(v)
+        if (t is not float and t is not int) or not -1e9 <= v <= 1e9:
+            return False
+    return True
+
+
 def _vector(value: Any, n: int, path: str) -> tuple[Number, ...]:
+    if _fast_numbers(value, n):
+        return tuple(value)
     if not isinstance(value, list) or len(value) != n:
         raise SpecError(path, f"expected a list of {n} numbers, got {_describe(value)}")
     return tuple(_number(v, f"{path}[{i}]") for i, v in enumerate(value))
@@ -284,23 +301,28 @@ def _parse_panel(name: str, raw: Any, path: str, scale: float) -> Panel:
     if not isinstance(verts_raw, list):
         raise SpecError(f"{path}.vertices", f"expected a list, got {_describe(verts_raw)}")
     vertices = tuple(
-        tuple(_scaled(c, scale) for c in _vector(v, 2, f"{path}.vertices[{i}]"))
-        for i, v in enumerate(verts_raw)
+        tuple(v) if _fast_numbers(v, 2) else _vector(v, 2, f"{path}.vertices[{i}]") for i, v in enumerate(verts_raw)
     )
+    if scale != 1.0:
+        vertices = tuple((x * scale, y * scale) for x, y in vertices)
     edges_raw = raw["edges"]
     if not isinstance(edges_raw, list):
         raise SpecError(f"{path}.edges", f"expected a list, got {_describe(edges_raw)}")
     edges = []
     for i, e in enumerate(edges_raw):
         epath = f"{path}.edges[{i}]"
-        e = _mapping(e, epath)
+        if type(e) is not dict:
+            e = _mapping(e, epath)
         if "endpoints" not in e:
             raise SpecError(f"{epath}.endpoints", "missing")
         ends = e["endpoints"]
-        if not isinstance(ends, list) or len(ends) != 2:
-            raise SpecError(f"{epath}.endpoints", f"expected 2 vertex indices, got {_describe(ends)}")
-        start = _index(ends[0], f"{epath}.endpoints[0]")
-        end = _index(ends[1], f"{epath}.endpoints[1]")
+        if type(ends) is list and len(ends) == 2 and type(ends[0]) is int and type(ends[1]) is int and ends[0] >= 0 and ends[1] >= 0:
+            start, end = ends
+        else:
+            if not isinstance(ends, list) or len(ends) != 2:
+                raise SpecError(f"{epath}.endpoints", f"expected 2 vertex indices, got {_describe(ends)}")
+            start = _index(ends[0], f"{epath}.endpoints[0]")
+            end = _index(ends[1], f"{epath}.endpoints[1]")
         label = e.get("label")
         edges.append(
             Edge(
@@ -457,6 +479,36 @@ def to_spec(pattern: Pattern) -> dict[str, Any]:
         "parameter_order": list(pattern.parameter_order),
         "properties": properties,
     }
+
+
+def _dumps(value: Any) -> str:
+    """``json.dumps`` with the default (cached, C) encoder, still refusing NaN/inf."""
+    text = json.dumps(value)
+    if "NaN" in text or "Infinity" in text:  # rare: a label may say so, a number may be so
+        text = json.dumps(value, allow_nan=False)
+    return text
+
+
+def _dump_indented(value: Any, indent: int, level: int) -> str:
+    """Indented JSON in which each vertex, edge and stitch takes one line.
+
+    Objects nested in objects are indented; an object or a list of numbers
+    inside a list (an edge, a vertex, a stitch) is written on one line by the C
+    encoder. Several times faster than ``json.dumps(indent=...)``, which falls
+    back to pure Python, and easier to read.
+    """
+    pad = " " * (indent * (level + 1))
+    close = " " * (indent * level)
+    if isinstance(value, dict) and value:
+        items = [f"{pad}{json.dumps(k)}: {_dump_indented(v, indent, level + 1)}" for k, v in value.items()]
+        return "{\n" + ",\n".join(items) + "\n" + close + "}"
+    if isinstance(value, list) and value and any(isinstance(v, (dict, list)) for v in value):
+        if all(type(v) is list and all(type(c) in (int, float) for c in v) for v in value):
+            # a list of number lists (vertices): one C call, split between items
+            body = _dumps(value)[1:-1].replace("], [", "],\n" + pad + "[")
+            return "[\n" + pad + body + "\n" + close + "]"
+        return "[\n" + ",\n".join(pad + _dumps(v) for v in value) + "\n" + close + "]"
+    return _dumps(value)
 
 
 # --------------------------------------------------------------------------- entry points
