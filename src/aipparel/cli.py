@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import json
 import sys
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path
 
 import typer
+from typer.exceptions import TyperException
 
 from aipparel.pattern.errors import SpecError
 
@@ -28,11 +29,11 @@ EXIT_UNREADABLE = 2
 
 
 def _fail(message: str, code: int = EXIT_UNREADABLE) -> None:
-    typer.echo(f"error: {message}", err=True)
+    typer.echo(f"error: {' '.join(message.splitlines())}", err=True)
     raise typer.Exit(code)
 
 
-class View(str, Enum):
+class View(StrEnum):
     flat = "flat"
     front = "front"
     back = "back"
@@ -84,7 +85,7 @@ def _load_valid(spec: Path):
     from aipparel.pattern.validate import validate as run_validation
 
     try:
-        pattern = load_pattern(spec, check=True)
+        pattern = load_pattern(spec, check=False)
     except SpecError as err:
         _fail(str(err))
     errors = [f for f in run_validation(pattern) if f.severity == "error"]
@@ -105,12 +106,11 @@ def render(
     width: int = typer.Option(1200, "--width", help="PNG width in pixels", min=64, max=8000),
 ) -> None:
     """Draw a pattern to SVG or PNG."""
-    from aipparel.pattern.render import render_file
-
     suffix = out.suffix.lower()
     if suffix not in (".svg", ".png"):
         _fail(f"{out}: unknown output format {suffix or '(none)'!r}; use .svg or .png")
     pattern = _load_valid(spec)
+    from aipparel.pattern.render import render_file
     try:
         written = render_file(pattern, out, view=view.value, names=names, stitches=stitches, width=width)
     except OSError as err:
@@ -132,11 +132,21 @@ def demo(
 
 
 def main() -> None:
+    """Entry point: usage errors, like bad files, are one line on stderr."""
     try:
-        app()
-    except KeyboardInterrupt:
+        rc = app(standalone_mode=False)
+    except TyperException as err:  # a usage error: missing argument, bad option value
+        ctx = getattr(err, "ctx", None)
+        cmd = ctx.command_path if ctx is not None else "aipparel"
+        message = err.format_message() if hasattr(err, "format_message") else str(err)
+        if not message.strip():  # no command given: the help was shown
+            sys.exit(EXIT_UNREADABLE)
+        typer.echo(f"error: {cmd}: {' '.join(message.split())} (see '{cmd} --help')", err=True)
+        sys.exit(getattr(err, "exit_code", EXIT_UNREADABLE) or EXIT_UNREADABLE)
+    except (KeyboardInterrupt, typer.Abort):
         typer.echo("interrupted", err=True)
         sys.exit(130)
+    sys.exit(rc if isinstance(rc, int) else 0)
 
 
 if __name__ == "__main__":

@@ -2,6 +2,16 @@
 
 from __future__ import annotations
 
+import json
+import re
+
+_PLAIN_KEY = re.compile(r"^[A-Za-z0-9_\-]+$")
+
+
+def panel_path(name: str) -> str:
+    """``panels.NAME``, or ``panels["odd name"]`` when the name is not plain."""
+    return f"panels.{name}" if _PLAIN_KEY.match(name) else f"panels[{json.dumps(name)}]"
+
 
 class SpecError(ValueError):
     """A specification that cannot be read, with the JSON path of the fault.
@@ -23,4 +33,4 @@ class SpecError(ValueError):
     def __str__(self) -> str:
         where = f"{self.path}: " if self.path else ""
         head = f"{self.source}: " if self.source else ""
-        return f"{head}{where}{self.message}"
+        return " ".join(f"{head}{where}{self.message}".splitlines())  # always one line

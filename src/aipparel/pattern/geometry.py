@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from aipparel.pattern.spec import Circle, Cubic, Curvature, Edge, Panel, Quadratic
 
 # Gauss-Legendre nodes on [0, 1]; exact for the polynomial integrands of areas.
@@ -173,7 +174,31 @@ def edge_length(start, end, curvature: Curvature | None) -> float:
             return 0.0
         return arc_geometry(s, e, curvature.radius, curvature.large_arc, curvature.right).length
     cp = bezier_controls(s, e, curvature)
-    return _bezier_length(cp, 0.0, 1.0, _gl_speed_integral(cp, 0.0, 1.0), 0)
+    cuts = [0.0, *_speed_minima(cp), 1.0]
+    return sum(_bezier_length(cp, a, b, _gl_speed_integral(cp, a, b), 0) for a, b in zip(cuts, cuts[1:], strict=False))
+
+
+def _speed_minima(cp: np.ndarray) -> list[float]:
+    """Parameters in (0, 1) where |B'(t)|^2 is stationary. The speed can reach
+    zero only there (a cusp, where the curve turns back), and the integrand's kink
+    is then put at an interval end, where Gauss-Legendre converges fast."""
+    deg = len(cp) - 1
+    d = deg * np.diff(cp, axis=0)  # control points of B', degree deg - 1
+    if deg == 2:  # B'(t) = d0 + t (d1 - d0), coefficients in ascending powers
+        p = np.array([d[0], d[1] - d[0]])
+    else:  # B'(t) = d0 (1-t)^2 + 2 d1 t (1-t) + d2 t^2
+        p = np.array([d[0], 2 * (d[1] - d[0]), d[0] - 2 * d[1] + d[2]])
+    sq = np.convolve(p[:, 0], p[:, 0]) + np.convolve(p[:, 1], p[:, 1])  # |B'|^2, ascending
+    slope = np.polynomial.polynomial.polyder(sq)
+    scale = float(np.max(np.abs(slope))) if len(slope) else 0.0
+    if scale == 0.0:
+        return []
+    slope = np.where(np.abs(slope) <= 1e-14 * scale, 0.0, slope)
+    nz = np.flatnonzero(slope)
+    if len(nz) == 0 or nz[-1] == 0:
+        return []
+    roots = np.polynomial.polynomial.polyroots(slope[: nz[-1] + 1])
+    return sorted(float(r.real) for r in roots if abs(r.imag) < 1e-12 and 1e-12 < r.real < 1 - 1e-12)
 
 
 # 16-point Gauss-Legendre on [0, 1] for the adaptive Bezier length
@@ -222,7 +247,14 @@ def sample_edge(start, end, curvature: Curvature | None, n: int | None = None) -
     """``n + 1`` points from start to end inclusive (n segments; chosen when None)."""
     if n is None:
         n = curve_segments(start, end, curvature)
-    return edge_point(start, end, curvature, np.linspace(0.0, 1.0, n + 1))
+    return _pinned(edge_point(start, end, curvature, np.linspace(0.0, 1.0, n + 1)), start, end)
+
+
+def _pinned(points: np.ndarray, start, end) -> np.ndarray:
+    """Samples whose first and last points are exactly the edge's vertices."""
+    points[0] = _as_point(start)
+    points[-1] = _as_point(end)
+    return points
 
 
 # --------------------------------------------------------------------------- panels
@@ -244,7 +276,7 @@ def edge_polyline(panel: Panel, index: int, tolerance: float = 0.05) -> np.ndarr
     edge = panel.edges[index]
     s, e = edge_ends(panel, edge)
     n = curve_segments(s, e, edge.curvature, tolerance)
-    return edge_point(s, e, edge.curvature, np.linspace(0.0, 1.0, n + 1))
+    return _pinned(edge_point(s, e, edge.curvature, np.linspace(0.0, 1.0, n + 1)), s, e)
 
 
 def panel_outline(panel: Panel, tolerance: float = 0.05) -> np.ndarray:
@@ -256,7 +288,9 @@ def panel_outline(panel: Panel, tolerance: float = 0.05) -> np.ndarray:
             parts.append(s[None])
         else:
             n = curve_segments(s, e, edge.curvature, tolerance)
-            parts.append(edge_point(s, e, edge.curvature, np.linspace(0.0, 1.0, n + 1)[:-1]))
+            pts = edge_point(s, e, edge.curvature, np.linspace(0.0, 1.0, n + 1)[:-1])
+            pts[0] = s  # exactly the vertex, not cos/sin of it
+            parts.append(pts)
     if not parts:
         return np.zeros((0, 2))
     return np.vstack(parts)

@@ -20,7 +20,8 @@ from aipparel.pattern.spec import Edge, Panel, Pattern, Stitch, StitchSide
 def _chain(panel: Panel) -> list[int] | None:
     """Edge indices in loop order, or None when the edges are not a single loop."""
     edges = panel.edges
-    if not edges:
+    nv = len(panel.vertices)
+    if not edges or any(e.start >= nv or e.end >= nv for e in edges):
         return None
     by_start: dict[int, list[int]] = {}
     for i, e in enumerate(edges):

@@ -24,11 +24,11 @@ import os
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Literal, Union
+from typing import Any, Literal
 
-from aipparel.pattern.errors import SpecError
+from aipparel.pattern.errors import SpecError, panel_path
 
-Number = Union[int, float]
+Number = int | float
 Point = tuple[Number, Number]
 
 DEFAULT_PROPERTIES: dict[str, Any] = {
@@ -73,7 +73,7 @@ class Circle:
     type: Literal["circle"] = "circle"
 
 
-Curvature = Union[Quadratic, Cubic, Circle]
+Curvature = Quadratic | Cubic | Circle
 
 
 @dataclass(frozen=True, slots=True)
@@ -258,6 +258,18 @@ def _scaled(value: Number, scale: float) -> Number:
     return value if scale == 1.0 else value * scale
 
 
+def _check_finite(value: Any, path: str) -> None:
+    """Free-form parts (``parameters``) may hold anything JSON holds, but no NaN/inf."""
+    if isinstance(value, float) and not math.isfinite(value):
+        raise SpecError(path, f"expected a finite number, got {value}")
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _check_finite(v, f"{path}.{k}")
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            _check_finite(v, f"{path}[{i}]")
+
+
 def _parse_curvature(raw: Any, path: str, scale: float) -> Curvature | None:
     if raw is None:
         return None
@@ -305,6 +317,9 @@ def _parse_panel(name: str, raw: Any, path: str, scale: float) -> Panel:
     )
     if scale != 1.0:
         vertices = tuple((x * scale, y * scale) for x, y in vertices)
+        for i, (x, y) in enumerate(vertices):
+            if max(abs(x), abs(y)) > 1e9:
+                raise SpecError(f"{path}.vertices[{i}]", f"({x:.4g}, {y:.4g}) cm is out of range after unit conversion")
     edges_raw = raw["edges"]
     if not isinstance(edges_raw, list):
         raise SpecError(f"{path}.edges", f"expected a list, got {_describe(edges_raw)}")
@@ -379,8 +394,8 @@ def from_spec(spec: Any) -> Pattern:
     properties.update(props_raw)
     units = properties.get("units_in_meter", 100)
     units = _number(units, "properties.units_in_meter")
-    if units <= 0:
-        raise SpecError("properties.units_in_meter", f"must be positive, got {units}")
+    if not 1e-3 <= units <= 1e6:
+        raise SpecError("properties.units_in_meter", f"must be between 0.001 and 1e6 (100 = cm), got {units}")
     if properties.get("curvature_coords", "relative") != "relative":
         raise SpecError(
             "properties.curvature_coords",
@@ -396,7 +411,7 @@ def from_spec(spec: Any) -> Pattern:
     for name, raw in panels_raw.items():
         if not name:
             raise SpecError("panels", "a panel has an empty name")
-        panels[name] = _parse_panel(name, raw, f"panels.{name}", scale)
+        panels[name] = _parse_panel(name, raw, panel_path(name), scale)
 
     stitches_raw = body.get("stitches", [])
     if not isinstance(stitches_raw, list):
@@ -410,6 +425,7 @@ def from_spec(spec: Any) -> Pattern:
         order = tuple(_text(n, f"panel_order[{i}]") for i, n in enumerate(order))
 
     parameters = _mapping(spec.get("parameters", {}), "parameters")
+    _check_finite(parameters, "parameters")
     parameter_order = spec.get("parameter_order", [])
     if not isinstance(parameter_order, list):
         raise SpecError("parameter_order", f"expected a list, got {_describe(parameter_order)}")
@@ -518,7 +534,7 @@ def read_json(path: str | os.PathLike) -> Any:
     """Parse a JSON file, raising SpecError (with the file name) on any failure."""
     src = str(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        text = Path(path).read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise SpecError("", "file not found", src) from None
     except IsADirectoryError:
@@ -526,17 +542,13 @@ def read_json(path: str | os.PathLike) -> Any:
     except (OSError, UnicodeDecodeError) as err:
         raise SpecError("", f"cannot read: {err}", src) from None
     try:
-        return json.loads(text, parse_constant=_reject_constant)
+        return json.loads(text)
     except SpecError as err:
         raise err.with_source(src) from None
     except json.JSONDecodeError as err:
         raise SpecError("", f"invalid JSON at line {err.lineno} column {err.colno}: {err.msg}", src) from None
     except RecursionError:
         raise SpecError("", "invalid JSON: nested too deeply", src) from None
-
-
-def _reject_constant(name: str) -> Any:
-    raise SpecError("", f"invalid JSON: {name} is not a number JSON allows")
 
 
 def load_pattern(source: Any, *, check: bool = True) -> Pattern:
@@ -558,7 +570,7 @@ def load_pattern(source: Any, *, check: bool = True) -> Pattern:
             raw = read_json(source)
         elif isinstance(source, str):
             try:
-                raw = json.loads(source, parse_constant=_reject_constant)
+                raw = json.loads(source)
             except json.JSONDecodeError as err:
                 raise SpecError("", f"invalid JSON at line {err.lineno} column {err.colno}: {err.msg}") from None
         else:

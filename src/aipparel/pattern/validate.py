@@ -7,7 +7,8 @@ legitimate (a gathered seam joins edges of different lengths on purpose).
 Errors: ``index_out_of_range``, ``too_few_vertices``, ``too_few_edges``,
 ``loop_not_closed``, ``zero_length_edge``, ``arc_radius_too_small``,
 ``self_intersection``, ``stitch_missing_panel``, ``stitch_missing_edge``,
-``stitch_self``, ``edge_in_two_stitches``, ``panel_order_unknown``.
+``stitch_self``, ``edge_in_two_stitches``, ``panel_order_unknown``, ``no_area``,
+``no_panels``.
 Warnings: ``stitch_length_mismatch`` (with the length ratio),
 ``inverted_orientation`` (the edge loop's normal points into the body),
 ``outline_sliver`` (a self-crossing that folds under 0.5% of the panel's area),
@@ -23,7 +24,13 @@ from typing import Literal
 import numpy as np
 import shapely
 
-from aipparel.pattern.geometry import edge_polyline, panel_edge_length, panel_outline, panel_signed_area
+from aipparel.pattern.errors import panel_path
+from aipparel.pattern.geometry import (
+    edge_polyline,
+    panel_edge_length,
+    panel_outline,
+    panel_signed_area,
+)
 from aipparel.pattern.placement import panel_normal, to_world
 from aipparel.pattern.spec import Circle, Panel, Pattern
 
@@ -73,7 +80,7 @@ def _warn(code: str, message: str, panel=None, edge=None, path="") -> Finding:
 def _panel_structure(name: str, panel: Panel) -> list[Finding]:
     out = []
     nv = len(panel.vertices)
-    base = f"panels.{name}"
+    base = panel_path(name)
     if nv < 3:
         out.append(_err("too_few_vertices", f"a panel needs at least 3 vertices, has {nv}", name, None, f"{base}.vertices"))
     if len(panel.edges) < 2:
@@ -123,7 +130,7 @@ def structural_errors(pattern: Pattern) -> list[Finding]:
 def _panel_geometry(name: str, panel: Panel) -> tuple[list[Finding], np.ndarray | None]:
     """Loop, zero-length, arc and self-intersection checks; the outline when usable."""
     out: list[Finding] = []
-    base = f"panels.{name}"
+    base = panel_path(name)
     edges = panel.edges
     n = len(edges)
     for i, e in enumerate(edges):
@@ -164,6 +171,9 @@ def _panel_geometry(name: str, panel: Panel) -> tuple[list[Finding], np.ndarray 
     if any(f.severity == "error" for f in out) or len(panel.vertices) < 3 or n < 2:
         return out, None
     outline = panel_outline(panel)
+    if len(np.unique(outline, axis=0)) < 3:
+        out.append(_err("no_area", "the outline encloses no area (all its points are on at most two spots)", name, None, base))
+        return out, None
     out.extend(_crossings(name, panel, outline))
     return out, outline
 
@@ -185,7 +195,7 @@ def _crossings(name: str, panel: Panel, outline: np.ndarray) -> list[Finding]:
     folded = max(covered - net, 0.0) / 2
     pair = _first_crossing(panel)
     what = f"edges {pair[0]} and {pair[1]} cross" if pair else "the outline crosses itself"
-    base = f"panels.{name}"
+    base = panel_path(name)
     edge = pair[0] if pair else None
     path = f"{base}.edges[{edge}]" if pair else base
     if covered <= 0 or folded > FOLD_FRACTION * covered:
@@ -236,7 +246,7 @@ def _orientation(name: str, panel: Panel, outline: np.ndarray) -> Finding | None
             f"the edge loop's normal points into the body (cosine {cosine:.2f} with the outward direction)",
             name,
             None,
-            f"panels.{name}.edges",
+            f"{panel_path(name)}.edges",
         )
     return None
 
