@@ -37,7 +37,10 @@ def main() -> None:
     args = ap.parse_args()
     src = args.reference / "garmentcode" / "patterns.jsonl.gz"
     if not src.exists():
-        print(f"error: {src}: not found (the benchmark needs the shared reference data)", file=sys.stderr)
+        print(
+            f"error: {src}: not found (the benchmark needs the shared reference data)",
+            file=sys.stderr,
+        )
         sys.exit(2)
     _one_core()
     texts = [json.dumps(json.loads(line)["specification"]) for line in gzip.open(src, "rt")]

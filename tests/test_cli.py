@@ -38,7 +38,9 @@ def test_validate_json_is_one_object(skirt_file):
 
 def test_validate_reports_warnings_but_exits_0(tmp_path):
     spec = flared_skirt().to_spec()
-    spec["pattern"]["panels"]["wb_front"]["vertices"][1][0] *= 1.5  # waistband now 50% longer than the waist
+    spec["pattern"]["panels"]["wb_front"]["vertices"][1][0] *= (
+        1.5  # waistband now 50% longer than the waist
+    )
     spec["pattern"]["panels"]["wb_front"]["vertices"][2][0] *= 1.5
     path = tmp_path / "gathered.json"
     path.write_text(json.dumps(spec))
@@ -52,7 +54,9 @@ def test_validate_reports_warnings_but_exits_0(tmp_path):
 @pytest.mark.parametrize("suffix", [".png", ".svg"])
 def test_render_writes_each_view(skirt_file, tmp_path, view, suffix):
     out = tmp_path / f"skirt_{view}{suffix}"
-    result = runner.invoke(app, ["render", str(skirt_file), "-o", str(out), "--view", view, "--names", "--stitches"])
+    result = runner.invoke(
+        app, ["render", str(skirt_file), "-o", str(out), "--view", view, "--names", "--stitches"]
+    )
     assert result.exit_code == 0, result.output
     assert f"wrote {out}" in result.output
     if suffix == ".png":
@@ -64,7 +68,15 @@ def test_render_writes_each_view(skirt_file, tmp_path, view, suffix):
 
 def test_render_refuses_unknown_format_in_one_line(skirt_file, tmp_path):
     proc = subprocess.run(
-        [sys.executable, "-m", "aipparel.cli", "render", str(skirt_file), "-o", str(tmp_path / "x.gif")],
+        [
+            sys.executable,
+            "-m",
+            "aipparel.cli",
+            "render",
+            str(skirt_file),
+            "-o",
+            str(tmp_path / "x.gif"),
+        ],
         capture_output=True,
         text=True,
     )
@@ -78,7 +90,13 @@ def test_demo_writes_what_it_says(tmp_path):
     out = tmp_path / "demo"
     result = runner.invoke(app, ["demo", "--out", str(out)])
     assert result.exit_code == 0, result.output
-    for name in ("skirt_specification.json", "skirt_flat.svg", "skirt_flat.png", "skirt_front.png", "skirt_back.png"):
+    for name in (
+        "skirt_specification.json",
+        "skirt_flat.svg",
+        "skirt_flat.png",
+        "skirt_front.png",
+        "skirt_back.png",
+    ):
         assert (out / name).exists(), name
         assert str(out / name) in result.output
     assert "validated: valid" in result.output
@@ -89,7 +107,9 @@ def test_validate_exits_0_on_the_examples():
     examples = sorted((REFERENCE / "garmentcode" / "examples").glob("*.json"))
     outputs = sorted((REFERENCE / "aipparel_outputs").glob("*_specification.json"))
     if not examples:
-        pytest.skip("../shared/reference not found: reference-data tests need the shared reference folder")
+        pytest.skip(
+            "../shared/reference not found: reference-data tests need the shared reference folder"
+        )
     for path in examples + outputs:
         result = runner.invoke(app, ["validate", str(path)])
         assert result.exit_code == 0, (path, result.output)

@@ -18,19 +18,34 @@ from aipparel.pattern.geometry import panel_area
 from aipparel.pattern.render import FLAT_FILL, build_scene, flat_layout, render_file
 
 REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "reference"
-RENDERED_IDS = ["rand_1VLFDHUAFL", "rand_XSWS11WPP4", "rand_TVSTGB5TW9", "rand_F44HYVFVO5", "rand_BTZOT59I3J", "rand_YEWCKY4V04"]
+RENDERED_IDS = [
+    "rand_1VLFDHUAFL",
+    "rand_XSWS11WPP4",
+    "rand_TVSTGB5TW9",
+    "rand_F44HYVFVO5",
+    "rand_BTZOT59I3J",
+    "rand_YEWCKY4V04",
+]
 
 
 def _square(name: str, size: float, translation, rotation=(0.0, 0.0, 0.0)) -> Panel:
     verts = ((0.0, 0.0), (size, 0.0), (size, size), (0.0, size))
-    return Panel(name, verts, tuple(Edge(i, (i + 1) % 4) for i in range(4)), tuple(translation), tuple(rotation))
+    return Panel(
+        name,
+        verts,
+        tuple(Edge(i, (i + 1) % 4) for i in range(4)),
+        tuple(translation),
+        tuple(rotation),
+    )
 
 
 @pytest.fixture(scope="module")
 def rendered_patterns() -> dict[str, Pattern]:
     src = REFERENCE / "garmentcode" / "patterns.jsonl.gz"
     if not src.exists():
-        pytest.skip("../shared/reference not found: reference-data tests need the shared reference folder")
+        pytest.skip(
+            "../shared/reference not found: reference-data tests need the shared reference folder"
+        )
     out = {}
     with gzip.open(src, "rt") as fh:
         for line in fh:
@@ -76,7 +91,9 @@ def test_flat_puts_front_panels_left_of_back_panels():
     names = flared_skirt().ordered_panel_names()
     right_edge = {n: s.points[:, 0].max() for n, s in zip(names, scene.shapes, strict=True)}
     left_edge = {n: s.points[:, 0].min() for n, s in zip(names, scene.shapes, strict=True)}
-    assert max(right_edge["skirt_front"], right_edge["wb_front"]) < min(left_edge["skirt_back"], left_edge["wb_back"])
+    assert max(right_edge["skirt_front"], right_edge["wb_front"]) < min(
+        left_edge["skirt_back"], left_edge["wb_back"]
+    )
 
 
 def test_png_has_the_pattern_and_a_scale_bar(tmp_path):
@@ -122,7 +139,9 @@ def test_render_rejects_unknown_suffix(tmp_path):
 @pytest.mark.parametrize("view", ["flat", "front", "back"])
 def test_reference_patterns_render_in_every_view(rendered_patterns, tmp_path, view):
     for pid, pattern in rendered_patterns.items():
-        path = render_file(pattern, tmp_path / f"{pid}_{view}.png", view=view, names=True, stitches=True, width=500)
+        path = render_file(
+            pattern, tmp_path / f"{pid}_{view}.png", view=view, names=True, stitches=True, width=500
+        )
         with Image.open(path) as img:
             assert img.format == "PNG" and img.width == 500 and img.height > 50
 
@@ -133,6 +152,8 @@ def test_reference_flat_layouts_do_not_overlap(rendered_patterns):
         polys = [shapely.Polygon(s.points).buffer(0) for s in build_scene(pattern, "flat").shapes]
         total = sum(p.area for p in polys)
         overlap = sum(
-            polys[i].intersection(polys[j]).area for i in range(len(polys)) for j in range(i + 1, len(polys))
+            polys[i].intersection(polys[j]).area
+            for i in range(len(polys))
+            for j in range(i + 1, len(polys))
         )
         assert overlap < 0.002 * total, (pid, overlap, total)

@@ -74,7 +74,9 @@ def validate(
         n_err = sum(f.severity == "error" for f in findings)
         n_warn = len(findings) - n_err
         status = "valid" if valid else "INVALID"
-        typer.echo(f"{spec}: {status}: {len(pattern.panels)} panels, {len(pattern.stitches)} stitches, {n_err} errors, {n_warn} warnings")
+        typer.echo(
+            f"{spec}: {status}: {len(pattern.panels)} panels, {len(pattern.stitches)} stitches, {n_err} errors, {n_warn} warnings"
+        )
     if not valid:
         raise typer.Exit(EXIT_INVALID)
 
@@ -101,8 +103,14 @@ def render(
     spec: Path = typer.Argument(..., help="GarmentCode specification JSON"),
     out: Path = typer.Option(..., "-o", "--out", help="output file, .svg or .png"),
     names: bool = typer.Option(False, "--names", help="write each panel's name on it"),
-    stitches: bool = typer.Option(False, "--stitches", help="mark stitched edge pairs with matching colours and numbers"),
-    view: View = typer.Option(View.flat, "--view", help="flat: panels laid out as cut; front/back: panels placed in 3D, projected"),
+    stitches: bool = typer.Option(
+        False, "--stitches", help="mark stitched edge pairs with matching colours and numbers"
+    ),
+    view: View = typer.Option(
+        View.flat,
+        "--view",
+        help="flat: panels laid out as cut; front/back: panels placed in 3D, projected",
+    ),
     width: int = typer.Option(1200, "--width", help="PNG width in pixels", min=64, max=8000),
 ) -> None:
     """Draw a pattern to SVG or PNG."""
@@ -111,8 +119,11 @@ def render(
         _fail(f"{out}: unknown output format {suffix or '(none)'!r}; use .svg or .png")
     pattern = _load_valid(spec)
     from aipparel.pattern.render import render_file
+
     try:
-        written = render_file(pattern, out, view=view.value, names=names, stitches=stitches, width=width)
+        written = render_file(
+            pattern, out, view=view.value, names=names, stitches=stitches, width=width
+        )
     except OSError as err:
         _fail(f"{out}: cannot write: {err.strerror or err}")
     typer.echo(f"wrote {written}")

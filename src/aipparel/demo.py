@@ -51,7 +51,12 @@ def flared_skirt(
     def waistband(name: str, z: float, ry: float, tx: float) -> Panel:
         vertices = ((0.0, 0.0), (w, 0.0), (w, band), (0.0, band))
         dip = 0.04 * 2 * ww / w  # follows the skirt's curved waist
-        edges = (Edge(0, 1, Quadratic((0.5, -dip))), Edge(1, 2), Edge(2, 3, Quadratic((0.5, dip))), Edge(3, 0))
+        edges = (
+            Edge(0, 1, Quadratic((0.5, -dip))),
+            Edge(1, 2),
+            Edge(2, 3, Quadratic((0.5, dip))),
+            Edge(3, 0),
+        )
         return Panel(name, vertices, edges, (tx, waist_height, z), (0.0, ry, 0.0), "body")
 
     panels = {
@@ -86,10 +91,16 @@ def run_demo(out: Path, echo: Callable[[str], None] = print) -> dict[str, Path]:
     counts = summarize(findings)
     echo(f"validated: {'valid' if is_valid(findings) else 'INVALID'}, findings {counts or 'none'}")
     written = {"specification": pattern.save(out / "skirt_specification.json")}
-    (out / "skirt_findings.json").write_text(json.dumps([f.to_dict() for f in findings], indent=2) + "\n")
+    (out / "skirt_findings.json").write_text(
+        json.dumps([f.to_dict() for f in findings], indent=2) + "\n"
+    )
     written["findings"] = out / "skirt_findings.json"
-    written["flat_svg"] = render_file(pattern, out / "skirt_flat.svg", view="flat", names=True, stitches=True)
-    written["flat_png"] = render_file(pattern, out / "skirt_flat.png", view="flat", names=True, stitches=True)
+    written["flat_svg"] = render_file(
+        pattern, out / "skirt_flat.svg", view="flat", names=True, stitches=True
+    )
+    written["flat_png"] = render_file(
+        pattern, out / "skirt_flat.png", view="flat", names=True, stitches=True
+    )
     written["front_png"] = render_file(pattern, out / "skirt_front.png", view="front")
     written["back_png"] = render_file(pattern, out / "skirt_back.png", view="back")
     for key, path in written.items():

@@ -175,7 +175,10 @@ def edge_length(start, end, curvature: Curvature | None) -> float:
         return arc_geometry(s, e, curvature.radius, curvature.large_arc, curvature.right).length
     cp = bezier_controls(s, e, curvature)
     cuts = [0.0, *_speed_minima(cp), 1.0]
-    return sum(_bezier_length(cp, a, b, _gl_speed_integral(cp, a, b), 0) for a, b in zip(cuts, cuts[1:], strict=False))
+    return sum(
+        _bezier_length(cp, a, b, _gl_speed_integral(cp, a, b), 0)
+        for a, b in zip(cuts, cuts[1:], strict=False)
+    )
 
 
 def _speed_minima(cp: np.ndarray) -> list[float]:
@@ -198,7 +201,9 @@ def _speed_minima(cp: np.ndarray) -> list[float]:
     if len(nz) == 0 or nz[-1] == 0:
         return []
     roots = np.polynomial.polynomial.polyroots(slope[: nz[-1] + 1])
-    return sorted(float(r.real) for r in roots if abs(r.imag) < 1e-12 and 1e-12 < r.real < 1 - 1e-12)
+    return sorted(
+        float(r.real) for r in roots if abs(r.imag) < 1e-12 and 1e-12 < r.real < 1 - 1e-12
+    )
 
 
 # 16-point Gauss-Legendre on [0, 1] for the adaptive Bezier length

@@ -47,9 +47,12 @@ def normalize_panel(panel: Panel) -> tuple[Panel, dict[int, int]]:
     n = len(order)
     new_vertices = tuple(panel.vertices[panel.edges[i].start] for i in order)
     new_edges = tuple(
-        Edge(k, (k + 1) % n, panel.edges[i].curvature, panel.edges[i].label) for k, i in enumerate(order)
+        Edge(k, (k + 1) % n, panel.edges[i].curvature, panel.edges[i].label)
+        for k, i in enumerate(order)
     )
-    return replace(panel, vertices=new_vertices, edges=new_edges), {old: k for k, old in enumerate(order)}
+    return replace(panel, vertices=new_vertices, edges=new_edges), {
+        old: k for k, old in enumerate(order)
+    }
 
 
 def normalize_edge_loops(pattern: Pattern) -> Pattern:

@@ -28,7 +28,14 @@ def rotation_matrix(euler_degrees) -> np.ndarray:
     """3x3 rotation matrix of ``[rx, ry, rz]`` degrees: ``Rx @ Ry @ Rz`` (scipy's
     intrinsic "XYZ"; written out because scipy's constructor costs 50x more)."""
     rx, ry, rz = (math.radians(float(a)) for a in euler_degrees)
-    cx, sx, cy, sy, cz, sz = math.cos(rx), math.sin(rx), math.cos(ry), math.sin(ry), math.cos(rz), math.sin(rz)
+    cx, sx, cy, sy, cz, sz = (
+        math.cos(rx),
+        math.sin(rx),
+        math.cos(ry),
+        math.sin(ry),
+        math.cos(rz),
+        math.sin(rz),
+    )
     return np.array(
         [
             [cy * cz, -cy * sz, sy],
@@ -40,7 +47,9 @@ def rotation_matrix(euler_degrees) -> np.ndarray:
 
 def euler_to_quaternion(euler_degrees) -> np.ndarray:
     """``[rx, ry, rz]`` degrees -> unit quaternion (x, y, z, w) with w >= 0."""
-    q = Rotation.from_euler(EULER_SEQUENCE, np.asarray(euler_degrees, dtype=float), degrees=True).as_quat()
+    q = Rotation.from_euler(
+        EULER_SEQUENCE, np.asarray(euler_degrees, dtype=float), degrees=True
+    ).as_quat()
     return canonical_quaternion(q)
 
 

@@ -80,7 +80,10 @@ def panel_colour(k: int) -> str:
 # --------------------------------------------------------------------------- layouts
 
 
-_VIEW_AXES = {"front": np.array([[1.0, 0, 0], [0, 1.0, 0]]), "back": np.array([[-1.0, 0, 0], [0, 1.0, 0]])}
+_VIEW_AXES = {
+    "front": np.array([[1.0, 0, 0], [0, 1.0, 0]]),
+    "back": np.array([[-1.0, 0, 0], [0, 1.0, 0]]),
+}
 
 
 def _nearest_orthogonal(m: np.ndarray) -> np.ndarray:
@@ -186,7 +189,9 @@ def _separate(names, polys, maps, pattern: Pattern) -> None:
         fixed.append(poly)
 
 
-def _placed_outline(pattern: Pattern, name: str, view: str, tolerance: float) -> tuple[np.ndarray, float]:
+def _placed_outline(
+    pattern: Pattern, name: str, view: str, tolerance: float
+) -> tuple[np.ndarray, float]:
     """Projected outline of the placed panel and its depth toward the viewer."""
     panel = pattern.panels[name]
     world = to_world(panel, panel_outline(panel, tolerance))
@@ -198,7 +203,9 @@ def _placed_outline(pattern: Pattern, name: str, view: str, tolerance: float) ->
 # --------------------------------------------------------------------------- scene
 
 
-def build_scene(pattern: Pattern, view: str = "flat", names: bool = False, stitches: bool = False) -> Scene:
+def build_scene(
+    pattern: Pattern, view: str = "flat", names: bool = False, stitches: bool = False
+) -> Scene:
     if view not in VIEWS:
         raise ValueError(f"view must be one of {', '.join(VIEWS)}, got {view!r}")
     scene = Scene()
@@ -229,7 +236,9 @@ def build_scene(pattern: Pattern, view: str = "flat", names: bool = False, stitc
     if stitches:
         x0, y0, x1, y1 = scene.bounds()
         inset = 0.025 * max(x1 - x0, y1 - y0)  # labels sit just inside their panel
-        polys = {n: shapely.Polygon(transforms[n](panel_outline(pattern.panels[n], 0.2))) for n in order}
+        polys = {
+            n: shapely.Polygon(transforms[n](panel_outline(pattern.panels[n], 0.2))) for n in order
+        }
         for k, st in enumerate(pattern.stitches):
             colour = stitch_colour(k)
             for side in (st.a, st.b):
@@ -297,7 +306,10 @@ class _Canvas:
     def px(self, pts: np.ndarray) -> np.ndarray:
         pts = np.asarray(pts, dtype=float)
         return np.stack(
-            [self.margin + (pts[:, 0] - self.x0) * self.scale, self.margin + (self.y1 - pts[:, 1]) * self.scale],
+            [
+                self.margin + (pts[:, 0] - self.x0) * self.scale,
+                self.margin + (self.y1 - pts[:, 1]) * self.scale,
+            ],
             axis=1,
         )
 
@@ -338,7 +350,7 @@ def write_svg(scene: Scene, path: str | os.PathLike, width: int = 1200) -> Path:
             'stroke-linejoin="round" stroke-linecap="round"/>'
         )
     for lab in scene.labels:
-        (x, y), = c.px(np.array([lab.at]))
+        ((x, y),) = c.px(np.array([lab.at]))
         text = lab.text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
         if lab.box:
             w = 0.62 * lab.size * len(text) + 6
@@ -355,8 +367,12 @@ def write_svg(scene: Scene, path: str | os.PathLike, width: int = 1200) -> Path:
         f'<line x1="{bar[0, 0]:.1f}" y1="{bar[0, 1]:.1f}" x2="{bar[1, 0]:.1f}" y2="{bar[1, 1]:.1f}" stroke="black" stroke-width="3"/>'
     )
     for x in bar[:, 0]:
-        out.append(f'<line x1="{x:.1f}" y1="{bar[0, 1] - 6:.1f}" x2="{x:.1f}" y2="{bar[0, 1] + 6:.1f}" stroke="black" stroke-width="2"/>')
-    out.append(f'<text x="{tx:.1f}" y="{ty:.1f}" font-family="sans-serif" font-size="14" dominant-baseline="central">{text}</text>')
+        out.append(
+            f'<line x1="{x:.1f}" y1="{bar[0, 1] - 6:.1f}" x2="{x:.1f}" y2="{bar[0, 1] + 6:.1f}" stroke="black" stroke-width="2"/>'
+        )
+    out.append(
+        f'<text x="{tx:.1f}" y="{ty:.1f}" font-family="sans-serif" font-size="14" dominant-baseline="central">{text}</text>'
+    )
     out.append("</svg>")
     return _atomic_write(path, ("\n".join(out) + "\n").encode("utf-8"))
 
@@ -385,13 +401,17 @@ def write_png(scene: Scene, path: str | os.PathLike, width: int = 1200) -> Path:
         else:
             draw.line(pts, fill=s.stroke, width=w, joint="curve")
     for lab in scene.labels:
-        (x, y), = c.px(np.array([lab.at])) * ss
+        ((x, y),) = c.px(np.array([lab.at])) * ss
         font = _font(lab.size * ss)
         box = draw.textbbox((x, y), lab.text, font=font, anchor="mm")
         if lab.box:
             pad = 3 * ss
             draw.rounded_rectangle(
-                (box[0] - pad, box[1] - pad, box[2] + pad, box[3] + pad), radius=3 * ss, fill="white", outline=lab.color, width=ss
+                (box[0] - pad, box[1] - pad, box[2] + pad, box[3] + pad),
+                radius=3 * ss,
+                fill="white",
+                outline=lab.color,
+                width=ss,
             )
         draw.text((x, y), lab.text, fill=lab.color, font=font, anchor="mm")
     bar, (tx, ty), text = _scale_bar(c)

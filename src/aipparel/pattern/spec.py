@@ -294,14 +294,18 @@ def _parse_curvature(raw: Any, path: str, scale: float) -> Curvature | None:
         return Cubic(_vector(params[0], 2, f"{ppath}[0]"), _vector(params[1], 2, f"{ppath}[1]"))
     if kind == "circle":
         if len(params) != 3:
-            raise SpecError(ppath, f"a circle needs [radius, large_arc, right], got {len(params)} values")
+            raise SpecError(
+                ppath, f"a circle needs [radius, large_arc, right], got {len(params)} values"
+            )
         radius = _number(params[0], f"{ppath}[0]")
         if radius <= 0:
             raise SpecError(f"{ppath}[0]", f"radius must be positive, got {radius}")
         return Circle(
             _scaled(radius, scale), _flag(params[1], f"{ppath}[1]"), _flag(params[2], f"{ppath}[2]")
         )
-    raise SpecError(f"{path}.type", f"unknown curvature type {_describe(kind)} (quadratic, cubic, circle)")
+    raise SpecError(
+        f"{path}.type", f"unknown curvature type {_describe(kind)} (quadratic, cubic, circle)"
+    )
 
 
 def _parse_panel(name: str, raw: Any, path: str, scale: float) -> Panel:
@@ -313,13 +317,17 @@ def _parse_panel(name: str, raw: Any, path: str, scale: float) -> Panel:
     if not isinstance(verts_raw, list):
         raise SpecError(f"{path}.vertices", f"expected a list, got {_describe(verts_raw)}")
     vertices = tuple(
-        tuple(v) if _fast_numbers(v, 2) else _vector(v, 2, f"{path}.vertices[{i}]") for i, v in enumerate(verts_raw)
+        tuple(v) if _fast_numbers(v, 2) else _vector(v, 2, f"{path}.vertices[{i}]")
+        for i, v in enumerate(verts_raw)
     )
     if scale != 1.0:
         vertices = tuple((x * scale, y * scale) for x, y in vertices)
         for i, (x, y) in enumerate(vertices):
             if max(abs(x), abs(y)) > 1e9:
-                raise SpecError(f"{path}.vertices[{i}]", f"({x:.4g}, {y:.4g}) cm is out of range after unit conversion")
+                raise SpecError(
+                    f"{path}.vertices[{i}]",
+                    f"({x:.4g}, {y:.4g}) cm is out of range after unit conversion",
+                )
     edges_raw = raw["edges"]
     if not isinstance(edges_raw, list):
         raise SpecError(f"{path}.edges", f"expected a list, got {_describe(edges_raw)}")
@@ -331,11 +339,20 @@ def _parse_panel(name: str, raw: Any, path: str, scale: float) -> Panel:
         if "endpoints" not in e:
             raise SpecError(f"{epath}.endpoints", "missing")
         ends = e["endpoints"]
-        if type(ends) is list and len(ends) == 2 and type(ends[0]) is int and type(ends[1]) is int and ends[0] >= 0 and ends[1] >= 0:
+        if (
+            type(ends) is list
+            and len(ends) == 2
+            and type(ends[0]) is int
+            and type(ends[1]) is int
+            and ends[0] >= 0
+            and ends[1] >= 0
+        ):
             start, end = ends
         else:
             if not isinstance(ends, list) or len(ends) != 2:
-                raise SpecError(f"{epath}.endpoints", f"expected 2 vertex indices, got {_describe(ends)}")
+                raise SpecError(
+                    f"{epath}.endpoints", f"expected 2 vertex indices, got {_describe(ends)}"
+                )
             start = _index(ends[0], f"{epath}.endpoints[0]")
             end = _index(ends[1], f"{epath}.endpoints[1]")
         label = e.get("label")
@@ -352,7 +369,9 @@ def _parse_panel(name: str, raw: Any, path: str, scale: float) -> Panel:
         if "translation" in raw
         else (0.0, 0.0, 0.0)
     )
-    rotation = _vector(raw["rotation"], 3, f"{path}.rotation") if "rotation" in raw else (0.0, 0.0, 0.0)
+    rotation = (
+        _vector(raw["rotation"], 3, f"{path}.rotation") if "rotation" in raw else (0.0, 0.0, 0.0)
+    )
     label = raw.get("label")
     return Panel(
         name,
@@ -374,11 +393,13 @@ def _parse_side(raw: Any, path: str) -> StitchSide:
 
 def _parse_stitch(raw: Any, path: str) -> Stitch:
     if not isinstance(raw, list) or len(raw) not in (2, 3):
-        raise SpecError(path, f"expected [side, side] or [side, side, \"right_wrong\"], got {_describe(raw)}")
+        raise SpecError(
+            path, f'expected [side, side] or [side, side, "right_wrong"], got {_describe(raw)}'
+        )
     right_wrong = False
     if len(raw) == 3:
         if raw[2] != "right_wrong":
-            raise SpecError(f"{path}[2]", f"expected \"right_wrong\", got {_describe(raw[2])}")
+            raise SpecError(f"{path}[2]", f'expected "right_wrong", got {_describe(raw[2])}')
         right_wrong = True
     return Stitch(_parse_side(raw[0], f"{path}[0]"), _parse_side(raw[1], f"{path}[1]"), right_wrong)
 
@@ -395,7 +416,9 @@ def from_spec(spec: Any) -> Pattern:
     units = properties.get("units_in_meter", 100)
     units = _number(units, "properties.units_in_meter")
     if not 1e-3 <= units <= 1e6:
-        raise SpecError("properties.units_in_meter", f"must be between 0.001 and 1e6 (100 = cm), got {units}")
+        raise SpecError(
+            "properties.units_in_meter", f"must be between 0.001 and 1e6 (100 = cm), got {units}"
+        )
     if properties.get("curvature_coords", "relative") != "relative":
         raise SpecError(
             "properties.curvature_coords",
@@ -516,7 +539,10 @@ def _dump_indented(value: Any, indent: int, level: int) -> str:
     pad = " " * (indent * (level + 1))
     close = " " * (indent * level)
     if isinstance(value, dict) and value:
-        items = [f"{pad}{json.dumps(k)}: {_dump_indented(v, indent, level + 1)}" for k, v in value.items()]
+        items = [
+            f"{pad}{json.dumps(k)}: {_dump_indented(v, indent, level + 1)}"
+            for k, v in value.items()
+        ]
         return "{\n" + ",\n".join(items) + "\n" + close + "}"
     if isinstance(value, list) and value and any(isinstance(v, (dict, list)) for v in value):
         if all(type(v) is list and all(type(c) in (int, float) for c in v) for v in value):
@@ -546,7 +572,9 @@ def read_json(path: str | os.PathLike) -> Any:
     except SpecError as err:
         raise err.with_source(src) from None
     except json.JSONDecodeError as err:
-        raise SpecError("", f"invalid JSON at line {err.lineno} column {err.colno}: {err.msg}", src) from None
+        raise SpecError(
+            "", f"invalid JSON at line {err.lineno} column {err.colno}: {err.msg}", src
+        ) from None
     except RecursionError:
         raise SpecError("", "invalid JSON: nested too deeply", src) from None
 
@@ -572,7 +600,9 @@ def load_pattern(source: Any, *, check: bool = True) -> Pattern:
             try:
                 raw = json.loads(source)
             except json.JSONDecodeError as err:
-                raise SpecError("", f"invalid JSON at line {err.lineno} column {err.colno}: {err.msg}") from None
+                raise SpecError(
+                    "", f"invalid JSON at line {err.lineno} column {err.colno}: {err.msg}"
+                ) from None
         else:
             raw = source
         try:
@@ -633,7 +663,9 @@ def _same_edge(a: Edge, b: Edge, tol: float) -> bool:
     if type(ca) is not type(cb):
         return False
     if isinstance(ca, Circle):
-        return (ca.large_arc, ca.right) == (cb.large_arc, cb.right) and abs(ca.radius - cb.radius) <= tol
+        return (ca.large_arc, ca.right) == (cb.large_arc, cb.right) and abs(
+            ca.radius - cb.radius
+        ) <= tol
     fa = [c for p in _controls(ca) for c in p]
     fb = [c for p in _controls(cb) for c in p]
     return all(abs(x - y) <= tol for x, y in zip(fa, fb, strict=True))

@@ -82,9 +82,25 @@ def _panel_structure(name: str, panel: Panel) -> list[Finding]:
     nv = len(panel.vertices)
     base = panel_path(name)
     if nv < 3:
-        out.append(_err("too_few_vertices", f"a panel needs at least 3 vertices, has {nv}", name, None, f"{base}.vertices"))
+        out.append(
+            _err(
+                "too_few_vertices",
+                f"a panel needs at least 3 vertices, has {nv}",
+                name,
+                None,
+                f"{base}.vertices",
+            )
+        )
     if len(panel.edges) < 2:
-        out.append(_err("too_few_edges", f"a panel needs at least 2 edges, has {len(panel.edges)}", name, None, f"{base}.edges"))
+        out.append(
+            _err(
+                "too_few_edges",
+                f"a panel needs at least 2 edges, has {len(panel.edges)}",
+                name,
+                None,
+                f"{base}.edges",
+            )
+        )
     for i, e in enumerate(panel.edges):
         for j, v in enumerate((e.start, e.end)):
             if v >= nv:
@@ -110,7 +126,15 @@ def structural_errors(pattern: Pattern) -> list[Finding]:
             path = f"stitches[{k}][{j}]"
             panel = pattern.panels.get(side.panel)
             if panel is None:
-                out.append(_err("stitch_missing_panel", f"panel {side.panel!r} does not exist", side.panel, side.edge, f"{path}.panel"))
+                out.append(
+                    _err(
+                        "stitch_missing_panel",
+                        f"panel {side.panel!r} does not exist",
+                        side.panel,
+                        side.edge,
+                        f"{path}.panel",
+                    )
+                )
             elif side.edge >= len(panel.edges):
                 out.append(
                     _err(
@@ -148,14 +172,30 @@ def _panel_geometry(name: str, panel: Panel) -> tuple[list[Finding], np.ndarray 
     used = {e.start for e in edges} | {e.end for e in edges}
     unused = sorted(set(range(len(panel.vertices))) - used)
     if unused:
-        out.append(_warn("unused_vertex", f"vertices {unused} are not used by any edge", name, None, f"{base}.vertices"))
+        out.append(
+            _warn(
+                "unused_vertex",
+                f"vertices {unused} are not used by any edge",
+                name,
+                None,
+                f"{base}.vertices",
+            )
+        )
 
     for i, e in enumerate(edges):
         (sx, sy), (tx, ty) = panel.vertices[e.start], panel.vertices[e.end]
         chord = math.hypot(tx - sx, ty - sy)
         path = f"{base}.edges[{i}]"
         if chord <= ZERO_LENGTH:
-            out.append(_err("zero_length_edge", f"edge {i} starts and ends at the same point ({sx}, {sy})", name, i, f"{path}.endpoints"))
+            out.append(
+                _err(
+                    "zero_length_edge",
+                    f"edge {i} starts and ends at the same point ({sx}, {sy})",
+                    name,
+                    i,
+                    f"{path}.endpoints",
+                )
+            )
             continue
         c = e.curvature
         if isinstance(c, Circle) and c.radius < chord / 2 * (1 - 1e-9):
@@ -172,7 +212,15 @@ def _panel_geometry(name: str, panel: Panel) -> tuple[list[Finding], np.ndarray 
         return out, None
     outline = panel_outline(panel)
     if len(np.unique(outline, axis=0)) < 3:
-        out.append(_err("no_area", "the outline encloses no area (all its points are on at most two spots)", name, None, base))
+        out.append(
+            _err(
+                "no_area",
+                "the outline encloses no area (all its points are on at most two spots)",
+                name,
+                None,
+                base,
+            )
+        )
         return out, None
     out.extend(_crossings(name, panel, outline))
     return out, outline
@@ -199,8 +247,24 @@ def _crossings(name: str, panel: Panel, outline: np.ndarray) -> list[Finding]:
     edge = pair[0] if pair else None
     path = f"{base}.edges[{edge}]" if pair else base
     if covered <= 0 or folded > FOLD_FRACTION * covered:
-        return [_err("self_intersection", f"{what}, folding {folded:.3g} cm^2 of {covered:.4g}", name, edge, path)]
-    return [_warn("outline_sliver", f"{what}, a sliver of {folded:.3g} cm^2 ({100 * folded / covered:.3f}% of the panel)", name, edge, path)]
+        return [
+            _err(
+                "self_intersection",
+                f"{what}, folding {folded:.3g} cm^2 of {covered:.4g}",
+                name,
+                edge,
+                path,
+            )
+        ]
+    return [
+        _warn(
+            "outline_sliver",
+            f"{what}, a sliver of {folded:.3g} cm^2 ({100 * folded / covered:.3f}% of the panel)",
+            name,
+            edge,
+            path,
+        )
+    ]
 
 
 def _first_crossing(panel: Panel) -> tuple[int, int] | None:
@@ -212,7 +276,10 @@ def _first_crossing(panel: Panel) -> tuple[int, int] | None:
         for j in range(i + 1, n):
             if not lines[i].intersects(lines[j]):
                 continue
-            ends = {panel.edges[i].start, panel.edges[i].end} & {panel.edges[j].start, panel.edges[j].end}
+            ends = {panel.edges[i].start, panel.edges[i].end} & {
+                panel.edges[j].start,
+                panel.edges[j].end,
+            }
             touch = lines[i].intersection(lines[j])
             for v in ends:
                 touch = touch.difference(shapely.Point(panel.vertices[v]).buffer(1e-7))
@@ -261,7 +328,15 @@ def _stitches(pattern: Pattern, usable: set[str]) -> list[Finding]:
         path = f"stitches[{k}]"
         sides = [(st.a.panel, st.a.edge), (st.b.panel, st.b.edge)]
         if sides[0] == sides[1]:
-            out.append(_err("stitch_self", f"stitch {k} joins edge {sides[0][1]} of {sides[0][0]!r} to itself", sides[0][0], sides[0][1], path))
+            out.append(
+                _err(
+                    "stitch_self",
+                    f"stitch {k} joins edge {sides[0][1]} of {sides[0][0]!r} to itself",
+                    sides[0][0],
+                    sides[0][1],
+                    path,
+                )
+            )
             continue
         for j, key in enumerate(sides):
             if key in seen:
@@ -321,17 +396,36 @@ def validate(pattern: Pattern) -> list[Finding]:
     valid_refs = [
         st
         for st in pattern.stitches
-        if all(s.panel in pattern.panels and s.edge < len(pattern.panels[s.panel].edges) for s in (st.a, st.b))
+        if all(
+            s.panel in pattern.panels and s.edge < len(pattern.panels[s.panel].edges)
+            for s in (st.a, st.b)
+        )
     ]
     findings.extend(_stitches(pattern.replace(stitches=tuple(valid_refs)), usable))
     if pattern.panel_order is not None:
         order = pattern.panel_order
         for i, n in enumerate(order):
             if n not in pattern.panels:
-                findings.append(_err("panel_order_unknown", f"panel {n!r} does not exist", n, None, f"panel_order[{i}]"))
+                findings.append(
+                    _err(
+                        "panel_order_unknown",
+                        f"panel {n!r} does not exist",
+                        n,
+                        None,
+                        f"panel_order[{i}]",
+                    )
+                )
         missing = sorted(set(pattern.panels) - set(order))
         if missing:
-            findings.append(_warn("panel_order_missing", f"panels {missing} are not listed", None, None, "panel_order"))
+            findings.append(
+                _warn(
+                    "panel_order_missing",
+                    f"panels {missing} are not listed",
+                    None,
+                    None,
+                    "panel_order",
+                )
+            )
     if not pattern.panels:
         findings.append(_err("no_panels", "the pattern has no panels", None, None, "panels"))
     return findings
