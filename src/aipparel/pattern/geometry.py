@@ -97,10 +97,12 @@ def arc_geometry(start, end, radius: float, large_arc: bool, right: bool) -> Arc
     n_left = np.array([-d[1], d[0]]) / chord
     side = (1.0 if right else -1.0) * (-1.0 if large_arc else 1.0)
     center = (s + e) / 2 + n_left * h * side
-    half = math.asin(min(chord / (2 * r), 1.0))
-    span = 2 * math.pi - 2 * half if large_arc else 2 * half
-    sweep = span if right else -span
     theta0 = math.atan2(s[1] - center[1], s[0] - center[0])
+    theta1 = math.atan2(e[1] - center[1], e[0] - center[0])
+    # the sweep from the two end angles (not asin(chord / 2r), which loses digits
+    # near a semicircle): counter-clockwise when bulging right, clockwise otherwise
+    ccw = (theta1 - theta0) % (2 * math.pi)
+    sweep = ccw if right else ccw - 2 * math.pi
     return Arc(center, r, theta0, sweep)
 
 

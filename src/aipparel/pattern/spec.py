@@ -136,7 +136,7 @@ class Pattern:
     def ordered_panel_names(self) -> list[str]:
         """Names in ``panel_order`` (those that exist), then any others by placement."""
         if self.panel_order is not None:
-            known = [n for n in self.panel_order if n in self.panels]
+            known = list(dict.fromkeys(n for n in self.panel_order if n in self.panels))
             rest = [n for n in self.panels if n not in set(known)]
         else:
             known, rest = [], list(self.panels)

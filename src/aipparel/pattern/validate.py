@@ -12,7 +12,7 @@ Errors: ``index_out_of_range``, ``too_few_vertices``, ``too_few_edges``,
 Warnings: ``stitch_length_mismatch`` (with the length ratio),
 ``inverted_orientation`` (the edge loop's normal points into the body),
 ``outline_sliver`` (a self-crossing that folds under 0.5% of the panel's area),
-``unused_vertex``, ``panel_order_missing``.
+``unused_vertex``, ``panel_order_missing``, ``panel_order_duplicate``.
 """
 
 from __future__ import annotations
@@ -404,7 +404,11 @@ def validate(pattern: Pattern) -> list[Finding]:
     findings.extend(_stitches(pattern.replace(stitches=tuple(valid_refs)), usable))
     if pattern.panel_order is not None:
         order = pattern.panel_order
+        seen_names: set[str] = set()
         for i, n in enumerate(order):
+            if n in seen_names:
+                findings.append(_warn("panel_order_duplicate", f"panel {n!r} is listed twice", n, None, f"panel_order[{i}]"))
+            seen_names.add(n)
             if n not in pattern.panels:
                 findings.append(
                     _err(

@@ -1,0 +1,50 @@
+"""Shared fixtures: the reference sewing patterns in ../shared/reference.
+
+The reference folder sits beside the repository (``<repo>/../shared/reference``)
+and is never copied into the project. Tests that need it skip when it is absent.
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+from pathlib import Path
+
+import pytest
+
+REFERENCE_DIR = Path(__file__).resolve().parents[2] / "shared" / "reference"
+SKIP_MESSAGE = (
+    "../shared/reference not found: reference-data tests need the shared reference folder"
+)
+
+
+def _require(path: Path) -> Path:
+    if not REFERENCE_DIR.is_dir():
+        pytest.skip(SKIP_MESSAGE)
+    if not path.exists():
+        pytest.skip(f"{path} not found: the shared reference folder is incomplete")
+    return path
+
+
+@pytest.fixture(scope="session")
+def reference_dir() -> Path:
+    """``../shared/reference`` (skips the test when the folder is absent)."""
+    return _require(REFERENCE_DIR)
+
+
+@pytest.fixture(scope="session")
+def reference_records(reference_dir: Path) -> list[dict]:
+    """The 1,500 lines of garmentcode/patterns.jsonl.gz, parsed:
+    ``{"id": ..., "design": {...}, "specification": {...}}`` each."""
+    path = _require(reference_dir / "garmentcode" / "patterns.jsonl.gz")
+    with gzip.open(path, "rt", encoding="utf-8") as f:
+        return [json.loads(line) for line in f if line.strip()]
+
+
+@pytest.fixture(scope="session")
+def example_specs(reference_dir: Path) -> list[tuple[str, dict]]:
+    """(name, specification dict) for GarmentCode's 4 example patterns and the 2
+    specifications the original AIpparel model produced, in that order."""
+    examples = sorted(_require(reference_dir / "garmentcode" / "examples").glob("*.json"))
+    outputs = sorted(_require(reference_dir / "aipparel_outputs").glob("*_specification.json"))
+    return [(p.stem, json.loads(p.read_text(encoding="utf-8"))) for p in examples + outputs]
