@@ -407,7 +407,15 @@ def validate(pattern: Pattern) -> list[Finding]:
         seen_names: set[str] = set()
         for i, n in enumerate(order):
             if n in seen_names:
-                findings.append(_warn("panel_order_duplicate", f"panel {n!r} is listed twice", n, None, f"panel_order[{i}]"))
+                findings.append(
+                    _warn(
+                        "panel_order_duplicate",
+                        f"panel {n!r} is listed twice",
+                        n,
+                        None,
+                        f"panel_order[{i}]",
+                    )
+                )
             seen_names.add(n)
             if n not in pattern.panels:
                 findings.append(
