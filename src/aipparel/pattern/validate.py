@@ -327,6 +327,8 @@ def _stitches(pattern: Pattern, usable: set[str]) -> list[Finding]:
     for k, st in enumerate(pattern.stitches):
         path = f"stitches[{k}]"
         sides = [(st.a.panel, st.a.edge), (st.b.panel, st.b.edge)]
+        if not all(p in pattern.panels and i < len(pattern.panels[p].edges) for p, i in sides):
+            continue  # reported by structural_errors
         if sides[0] == sides[1]:
             out.append(
                 _err(
@@ -372,11 +374,35 @@ def _stitches(pattern: Pattern, usable: set[str]) -> list[Finding]:
     return out
 
 
+def _panel_order(pattern: Pattern) -> list[Finding]:
+    if pattern.panel_order is None:
+        return []
+    out: list[Finding] = []
+    seen: set[str] = set()
+    for i, n in enumerate(pattern.panel_order):
+        path = f"panel_order[{i}]"
+        if n in seen:
+            out.append(
+                _warn("panel_order_duplicate", f"panel {n!r} is listed twice", n, None, path)
+            )
+        seen.add(n)
+        if n not in pattern.panels:
+            out.append(_err("panel_order_unknown", f"panel {n!r} does not exist", n, None, path))
+    missing = sorted(set(pattern.panels) - seen)
+    if missing:
+        out.append(
+            _warn(
+                "panel_order_missing", f"panels {missing} are not listed", None, None, "panel_order"
+            )
+        )
+    return out
+
+
 # --------------------------------------------------------------------------- entry point
 
 
 def validate(pattern: Pattern) -> list[Finding]:
-    """All findings, errors first within each part, in a stable order."""
+    """All findings in a stable order: per panel (file order), stitches, panel_order."""
     structure = structural_errors(pattern)
     findings: list[Finding] = []
     broken = {f.panel for f in structure if f.code == "index_out_of_range"}
@@ -393,51 +419,8 @@ def validate(pattern: Pattern) -> list[Finding]:
             if inverted:
                 findings.append(inverted)
     findings.extend(f for f in structure if f.code.startswith("stitch_"))
-    valid_refs = [
-        st
-        for st in pattern.stitches
-        if all(
-            s.panel in pattern.panels and s.edge < len(pattern.panels[s.panel].edges)
-            for s in (st.a, st.b)
-        )
-    ]
-    findings.extend(_stitches(pattern.replace(stitches=tuple(valid_refs)), usable))
-    if pattern.panel_order is not None:
-        order = pattern.panel_order
-        seen_names: set[str] = set()
-        for i, n in enumerate(order):
-            if n in seen_names:
-                findings.append(
-                    _warn(
-                        "panel_order_duplicate",
-                        f"panel {n!r} is listed twice",
-                        n,
-                        None,
-                        f"panel_order[{i}]",
-                    )
-                )
-            seen_names.add(n)
-            if n not in pattern.panels:
-                findings.append(
-                    _err(
-                        "panel_order_unknown",
-                        f"panel {n!r} does not exist",
-                        n,
-                        None,
-                        f"panel_order[{i}]",
-                    )
-                )
-        missing = sorted(set(pattern.panels) - set(order))
-        if missing:
-            findings.append(
-                _warn(
-                    "panel_order_missing",
-                    f"panels {missing} are not listed",
-                    None,
-                    None,
-                    "panel_order",
-                )
-            )
+    findings.extend(_stitches(pattern, usable))
+    findings.extend(_panel_order(pattern))
     if not pattern.panels:
         findings.append(_err("no_panels", "the pattern has no panels", None, None, "panels"))
     return findings
