@@ -44,7 +44,7 @@ def flared_skirt(
             Edge(2, 3, Quadratic((0.5, 0.04))),
             Edge(3, 0),
         )
-        return Panel(name, vertices, edges, (tx, waist_height - length, z), (0.0, ry, 0.0), "body")
+        return Panel(name, vertices, edges, (tx, waist_height - length, z), (0.0, ry, 0.0), "leg")
 
     w = 2 * ww * 1.01  # a little ease over the waist seam
 

@@ -54,11 +54,33 @@ def euler_to_quaternion(euler_degrees) -> np.ndarray:
 
 
 def quaternion_to_euler(quaternion) -> np.ndarray:
-    """Quaternion (x, y, z, w), any norm > 0 -> ``[rx, ry, rz]`` degrees (intrinsic XYZ)."""
+    """Quaternion (x, y, z, w), any norm > 0 -> ``[rx, ry, rz]`` degrees (intrinsic XYZ).
+
+    A rotation about one axis comes back as that one angle in (-180, 180] (scipy
+    would write a half turn about y as (180, 0, 180)); others as scipy's triple.
+    """
     q = np.asarray(quaternion, dtype=float)
-    if not np.all(np.isfinite(q)) or np.linalg.norm(q) < 1e-12:
+    norm = float(np.linalg.norm(q)) if np.all(np.isfinite(q)) else 0.0
+    if norm < 1e-12:
         raise ValueError(f"not a rotation quaternion: {q.tolist()}")
+    q = q / norm
+    nonzero = [i for i in range(3) if abs(q[i]) > 1e-12]
+    if len(nonzero) <= 1:
+        out = np.zeros(3)
+        if nonzero:
+            i = nonzero[0]
+            angle = math.degrees(2 * math.atan2(q[i], q[3]))
+            angle = (angle + 180.0) % 360.0 - 180.0
+            out[i] = 180.0 if angle == -180.0 else angle
+        return out
     return Rotation.from_quat(q).as_euler(EULER_SEQUENCE, degrees=True)
+
+
+def rotation_angle_between(euler_a, euler_b) -> float:
+    """Angle in degrees of the rotation taking one Euler triple's rotation to the other's."""
+    ra, rb = rotation_matrix(euler_a), rotation_matrix(euler_b)
+    c = (np.trace(ra.T @ rb) - 1.0) / 2.0
+    return math.degrees(math.acos(min(1.0, max(-1.0, c))))
 
 
 def canonical_quaternion(q) -> np.ndarray:
