@@ -521,3 +521,16 @@ def test_universal_translation_inverse_and_origin_free():
         np.testing.assert_allclose(
             universal_translation(vertices + shift, euler, t_shifted), u, atol=1e-9
         )
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+@pytest.mark.parametrize("angle", [-180.0, -90.0, -45.483, 0.1, 82.53838980777023, 179.9, 180.0])
+def test_single_axis_rotation_comes_back_as_one_angle(axis, angle):
+    from aipparel.pattern.placement import euler_to_quaternion, quaternion_to_euler
+
+    euler = [0.0, 0.0, 0.0]
+    euler[axis] = angle
+    back = quaternion_to_euler(euler_to_quaternion(euler))
+    expected = [0.0, 0.0, 0.0]
+    expected[axis] = 180.0 if angle == -180.0 else angle  # a half turn is written +180
+    np.testing.assert_allclose(back, expected, atol=1e-9)

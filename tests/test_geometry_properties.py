@@ -247,8 +247,11 @@ def test_quaternion_roundtrip(rx, ry, rz):
     assert np.linalg.norm(q) == pytest.approx(1.0, abs=1e-12)
     back = quaternion_to_euler(q)
     np.testing.assert_allclose(rotation_matrix(back), rotation_matrix((rx, ry, rz)), atol=1e-12)
-    # the angles themselves come back (modulo a full turn)
-    diff = (np.asarray(back) - (rx, ry, rz) + 180) % 360 - 180
-    np.testing.assert_allclose(diff, 0, atol=1e-7)
+    # a rotation about one axis comes back as that one angle
+    if sum(abs(a) > 1e-9 for a in (rx, ry, rz)) == 1:
+        axis = int(np.argmax(np.abs((rx, ry, rz))))
+        assert all(back[i] == 0 for i in range(3) if i != axis)
+        diff = (back[axis] - (rx, ry, rz)[axis] + 180) % 360 - 180
+        assert abs(diff) < 1e-7
     assert quaternion_distance(q, euler_to_quaternion(back)) < 1e-9
     assert quaternion_distance(q, -q) < 1e-12

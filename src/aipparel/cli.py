@@ -130,6 +130,102 @@ def render(
 
 
 @app.command()
+def tokenize(
+    inputs: list[Path] = typer.Argument(
+        ..., help="specification files, folders or JSON Lines (.jsonl, .jsonl.gz)"
+    ),
+    stats: bool = typer.Option(
+        False, "--stats", help="tokens per pattern for each scheme instead of the token text"
+    ),
+    as_json: bool = typer.Option(False, "--json", help="with --stats: one JSON object"),
+    tokenizer: Path | None = typer.Option(
+        None, "--tokenizer", help="a Hugging Face tokenizer folder (default: the built-in one)"
+    ),
+) -> None:
+    """Tokenize patterns: print their AIpparel token text, or with --stats the token counts
+    of the AIpparel, no-regression and DressCode schemes."""
+    from aipparel.pattern.collection import read_records
+    from aipparel.pattern.spec import load_pattern
+
+    _quiet_transformers()
+    from aipparel.tokenizer.text import build_text_tokenizer, load_text_tokenizer
+
+    if tokenizer is not None:
+        try:
+            load_text_tokenizer(tokenizer)
+        except (OSError, ValueError) as err:
+            _fail(f"{tokenizer}: cannot load a tokenizer: {' '.join(str(err).split())[:200]}")
+
+    def factory():
+        return load_text_tokenizer(tokenizer) if tokenizer is not None else build_text_tokenizer()
+
+    patterns = []
+    try:
+        for rec in read_records(inputs):
+            try:
+                patterns.append((rec.id, load_pattern(rec.spec)))
+            except SpecError as err:
+                _fail(f"{rec.source}: {err}")
+    except SpecError as err:
+        _fail(str(err))
+    if not patterns:
+        _fail(
+            f"{' '.join(map(str, inputs))}: no specification found (no .json file, no JSON Lines row)"
+        )
+    if not stats:
+        from aipparel.tokenizer.commands import EncodeError, PatternTokenizer
+
+        tok = PatternTokenizer(factory())
+        for pid, pattern in patterns:
+            try:
+                enc = tok.encode(pattern)
+            except EncodeError as err:
+                _fail(f"{pid}: {err}")
+            typer.echo(f"{_one_field(pid)}\t{len(enc)}\t{_one_field(tok.to_text(enc.ids))}")
+        return
+    from rich.progress import Progress
+
+    from aipparel.tokenizer.report import SCHEMES, token_lengths
+
+    with Progress(transient=True, console=_stderr_console()) as progress:
+        task = progress.add_task("tokenizing", total=len(patterns))
+        result = token_lengths((p for _, p in patterns), factory, lambda: progress.advance(task))
+    if as_json:
+        typer.echo(json.dumps(result))
+        return
+    typer.echo(f"{len(patterns)} patterns, tokens per pattern")
+    typer.echo(f"{'scheme':15s} {'mean':>9s} {'median':>8s} {'p95':>8s} {'max':>7s} {'count':>6s}")
+    for key in SCHEMES:
+        r = result[key]
+        if r["count"] == 0:
+            typer.echo(f"{key:15s} {'-':>9s} (no pattern expressible)")
+            continue
+        typer.echo(
+            f"{key:15s} {r['mean']:9.1f} {r['median']:8.1f} {r['p95']:8.1f} {r['max']:7d} {r['count']:6d}"
+        )
+
+
+def _one_field(text: str) -> str:
+    """Backslash-escape what would break a tab-separated line."""
+    return text.replace("\\", "\\\\").replace("\t", "\\t").replace("\n", "\\n").replace("\r", "\\r")
+
+
+def _quiet_transformers() -> None:
+    """transformers warns on import when torch is absent; tokenizers need no torch."""
+    import logging
+    import os
+
+    os.environ.setdefault("TRANSFORMERS_VERBOSITY", "error")
+    logging.getLogger("transformers").setLevel(logging.ERROR)
+
+
+def _stderr_console():
+    from rich.console import Console
+
+    return Console(stderr=True)
+
+
+@app.command()
 def demo(
     out: Path = typer.Option(Path("out/demo"), "--out", help="folder for the outputs"),
 ) -> None:
@@ -140,6 +236,46 @@ def demo(
         run_demo(out, echo=typer.echo)
     except OSError as err:
         _fail(f"{out}: cannot write: {err.strerror or err}")
+
+
+@app.command()
+def evaluate(
+    pred: Path = typer.Option(
+        ...,
+        "--pred",
+        help="predictions: a folder of specification files (matched by file stem) or a JSON Lines file (matched by id)",
+    ),
+    gt: Path = typer.Option(..., "--gt", help="ground truth, in either form"),
+    match: str = typer.Option(
+        "name", "--match", help="panel matching: name (default), position or hungarian"
+    ),
+    as_json: bool = typer.Option(False, "--json", help="print the report as one JSON object"),
+    out: Path | None = typer.Option(None, "--out", help="also write the JSON report to this file"),
+) -> None:
+    """Score predicted patterns against ground truth with the paper's metrics
+    (#Panel/#Edge Acc, Panel/Rot/Transl L2, #Stitch Acc, validity)."""
+    from aipparel.evaluate.io import evaluate_sources, format_table, write_report
+    from aipparel.evaluate.matching import POLICIES
+
+    if match not in POLICIES:
+        _fail(f"--match: unknown panel matching {match!r} (use {', '.join(POLICIES)})")
+    if out is not None and out.suffix.lower() != ".json":
+        _fail(f"{out}: the report is JSON; give a .json file")
+    try:
+        report = evaluate_sources(pred, gt, match)
+    except SpecError as err:
+        _fail(str(err))
+    if out is not None:
+        try:
+            write_report(report, out)
+        except OSError as err:
+            _fail(f"{out}: cannot write: {err.strerror or err}")
+    if as_json:
+        typer.echo(json.dumps(report))
+    else:
+        typer.echo(format_table(report))
+        if out is not None:
+            typer.echo(f"wrote {out}")
 
 
 def main() -> None:

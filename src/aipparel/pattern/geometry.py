@@ -286,6 +286,23 @@ def edge_polyline(panel: Panel, index: int, tolerance: float = 0.05) -> np.ndarr
     return _pinned(edge_point(s, e, edge.curvature, np.linspace(0.0, 1.0, n + 1)), s, e)
 
 
+def edge_length_bounds(panel: Panel, index: int) -> tuple[float, float]:
+    """(lower, upper) bounds of an edge's length, cheap: exact for lines and arcs;
+    chord and control-polygon length for Beziers (a Bezier is never longer than its
+    control polygon)."""
+    edge = panel.edges[index]
+    (sx, sy), (ex, ey) = panel.vertices[edge.start], panel.vertices[edge.end]
+    chord = math.hypot(ex - sx, ey - sy)
+    c = edge.curvature
+    if c is None:
+        return chord, chord
+    if isinstance(c, Circle):
+        length = edge_length((sx, sy), (ex, ey), c)
+        return length, length
+    cp = bezier_controls((sx, sy), (ex, ey), c)
+    return chord, float(np.hypot(*np.diff(cp, axis=0).T).sum())
+
+
 def panel_outline(panel: Panel, tolerance: float = 0.05) -> np.ndarray:
     """The closed outline as an (M, 2) polygon (first point not repeated)."""
     parts = []

@@ -26,10 +26,10 @@ import shapely
 
 from aipparel.pattern.errors import panel_path
 from aipparel.pattern.geometry import (
+    edge_length_bounds,
     edge_polyline,
     panel_edge_length,
     panel_outline,
-    panel_signed_area,
 )
 from aipparel.pattern.placement import panel_normal, to_world
 from aipparel.pattern.spec import Circle, Panel, Pattern
@@ -294,13 +294,14 @@ def _orientation(name: str, panel: Panel, outline: np.ndarray) -> Finding | None
     The body stands on the y axis; "outward" is the horizontal direction from that
     axis to the panel's centroid. Panels almost edge-on to it are not judged.
     """
-    area = panel_signed_area(panel)
+    x, y = outline[:, 0], outline[:, 1]
+    cross = x * np.roll(y, -1) - np.roll(x, -1) * y
+    area = float(cross.sum()) / 2  # the sampled outline's signed area: its sign is all we need
     if area == 0:
         return None
-    centroid = shapely.Polygon(outline).centroid
-    if centroid.is_empty:
-        return None
-    c3 = to_world(panel, [[centroid.x, centroid.y]])[0]
+    cx = float(((x + np.roll(x, -1)) * cross).sum()) / (6 * area)
+    cy = float(((y + np.roll(y, -1)) * cross).sum()) / (6 * area)
+    c3 = to_world(panel, [[cx, cy]])[0]
     outward = np.array([c3[0], 0.0, c3[2]])
     norm = float(np.linalg.norm(outward))
     if norm < 1e-6:
@@ -355,8 +356,15 @@ def _stitches(pattern: Pattern, usable: set[str]) -> list[Finding]:
                 seen[key] = k
         if sides[0][0] not in usable or sides[1][0] not in usable:
             continue
-        a = panel_edge_length(pattern.panels[sides[0][0]], sides[0][1])
-        b = panel_edge_length(pattern.panels[sides[1][0]], sides[1][1])
+        pa, pb = pattern.panels[sides[0][0]], pattern.panels[sides[1][0]]
+        (la, ha), (lb, hb) = (
+            edge_length_bounds(pa, sides[0][1]),
+            edge_length_bounds(pb, sides[1][1]),
+        )
+        if min(la, lb) > 0 and max(ha / lb, hb / la) <= LENGTH_RATIO_TOLERANCE:
+            continue  # within tolerance whatever the exact lengths are
+        a = panel_edge_length(pa, sides[0][1]) if la != ha else la
+        b = panel_edge_length(pb, sides[1][1]) if lb != hb else lb
         if min(a, b) <= 0:
             continue
         ratio = max(a, b) / min(a, b)

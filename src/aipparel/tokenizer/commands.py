@@ -110,6 +110,9 @@ class PatternTokenizer:
         ids = self._name_cache.get(name)
         if ids is None:
             ids = list(self.text.encode(name, add_special_tokens=False))
+            special = set(self.id_tokens) | set(self.text.all_special_ids)
+            if not ids or any(i in special for i in ids):
+                raise EncodeError(f"panel name {name!r} is empty or spells a special token")
             self._name_cache[name] = ids
         return ids
 

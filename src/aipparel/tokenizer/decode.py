@@ -23,6 +23,9 @@ repaired in a stated way:
 ``missing_parameters``     absent or non-finite values get a neutral default
 ``degenerate_curve``       a curve whose control makes no sense becomes nearly straight
 ``bad_rotation``           a zero or non-finite quaternion becomes no rotation
+``value_clamped``          a coordinate beyond 1e6 cm is clamped there
+``bad_token``              an id outside the vocabulary is ignored
+``bad_input``              ids that are not integers: an empty pattern
 ========================  =====================================================
 """
 
@@ -112,7 +115,12 @@ def _parse(tok, ids: list[int], problems: list[Problem]) -> list[_RawPanel]:
     ended = False
     outside_reported = False
     k = start + 1
+    vocab = len(tok.text)
     while k < len(ids):
+        if not 0 <= ids[k] < vocab:
+            problems.append(Problem("bad_token", f"token id {ids[k]} is outside the vocabulary", k))
+            k += 1
+            continue
         t = tokens.get(ids[k])
         if t == V.PATTERN_END:
             ended = True
@@ -153,7 +161,12 @@ def _parse(tok, ids: list[int], problems: list[Problem]) -> list[_RawPanel]:
                 if V.COMMAND_KIND[t][1]:
                     cur.closed_at = len(cur.edges) - 1
                 j = k + 1
-                while j < len(ids) and ids[j] not in tokens and tok.is_blank(ids[j]):
+                while (
+                    j < len(ids)
+                    and 0 <= ids[j] < vocab
+                    and ids[j] not in tokens
+                    and tok.is_blank(ids[j])
+                ):
                     j += 1
                 nxt = tokens.get(ids[j]) if j < len(ids) else None
                 if nxt is not None and (nxt == V.STITCH_NULL or nxt in _TAG_SET):
@@ -187,6 +200,18 @@ def _parse(tok, ids: list[int], problems: list[Problem]) -> list[_RawPanel]:
 _TAG_SET = frozenset(V.STITCH_TAGS)
 
 
+LIMIT_CM = 1e6  # no garment is 10 km wide; the loader refuses 1e9
+
+
+def _clamped(values: np.ndarray, name: str, pos: int, problems: list[Problem]) -> np.ndarray:
+    if np.abs(values).max(initial=0.0) > LIMIT_CM:
+        problems.append(
+            Problem("value_clamped", f"{name}: a coordinate beyond {LIMIT_CM:g} cm is clamped", pos)
+        )
+        return np.clip(values, -LIMIT_CM, LIMIT_CM)
+    return values
+
+
 def _fallback_vertex(k: int, n: int) -> np.ndarray:
     """Vertex k of a regular n-gon through the origin (radius 15 cm): a neutral shape."""
     a = 2 * math.pi * k / max(n, 3)
@@ -215,13 +240,25 @@ def _build_panel(tok, raw: _RawPanel, rows: np.ndarray, name: str, problems: lis
             )
             vertices.append(_fallback_vertex(k + 1, n))
         else:
-            vertices.append(tok.denormalise_edge(np.concatenate([z, np.zeros(6)]))[0:2])
+            vertices.append(
+                _clamped(
+                    tok.denormalise_edge(np.concatenate([z, np.zeros(6)]))[0:2],
+                    name,
+                    e.position,
+                    problems,
+                )
+            )
     edges = []
     for k, e in enumerate(edges_raw):
         kind, _ = V.COMMAND_KIND[e.command]
         s, t = vertices[k], vertices[(k + 1) % n]
         row = rows[e.position] if e.position >= 0 else np.full(V.N_CHANNELS, np.nan)
-        pts = tok.denormalise_edge(np.nan_to_num(row, nan=0.0, posinf=0.0, neginf=0.0))
+        pts = _clamped(
+            tok.denormalise_edge(np.nan_to_num(row, nan=0.0, posinf=0.0, neginf=0.0)),
+            name,
+            e.position,
+            problems,
+        )
         ch = list(V.EDGE_CHANNELS[e.command])
         curv_ch = [c for c in ch if c >= 2]
         if curv_ch and not np.all(np.isfinite(row[curv_ch])):
@@ -254,7 +291,9 @@ def _curvature(kind: str, s, t, pts, have: bool, name: str, k: int, pos: int, pr
     if kind == "line":
         return None
     chord = float(np.hypot(*(t - s)))
-    if chord <= 1e-9:
+    used = {"quadratic": [pts[2:4]], "cubic": [pts[2:4], pts[4:6]], "circle": [pts[6:8]]}[kind]
+    reach = max(float(np.hypot(*(p - s))) for p in used) if have else 0.0
+    if chord <= 1e-9 or chord < 1e-6 * reach:  # controls would sit ~1e6 chords away
         problems.append(Problem("degenerate_curve", f"{name}: edge {k} has zero length", pos))
         return {"quadratic": Quadratic((0.5, 0.0)), "cubic": Cubic((1 / 3, 0.0), (2 / 3, 0.0))}.get(
             kind, Circle(1.0, False, True)
@@ -271,14 +310,14 @@ def _curvature(kind: str, s, t, pts, have: bool, name: str, k: int, pos: int, pr
     if have:
         try:
             circle = arc_from_apex(s, t, pts[6:8])
-            if math.isfinite(circle.radius) and circle.radius < 1e7:
+            if math.isfinite(circle.radius) and circle.radius < 1e8:
                 return circle
         except ValueError:
             pass
         problems.append(
             Problem("degenerate_curve", f"{name}: edge {k} arc apex is on its chord", pos)
         )
-    return Circle(chord * 50.0, False, True)  # nearly straight
+    return Circle(min(chord * 50.0, 1e7), False, True)  # nearly straight
 
 
 def _placement(tok, raw: _RawPanel, rows, vertices, name: str, problems):
@@ -304,7 +343,14 @@ def _placement(tok, raw: _RawPanel, rows, vertices, name: str, problems):
             )
         )
         rotation = np.zeros(3)
-    translation = translation_from_universal(np.asarray(vertices), rotation, move[0:3])
+    translation = _clamped(
+        translation_from_universal(
+            np.asarray(vertices), rotation, _clamped(move[0:3], name, raw.move, problems)
+        ),
+        name,
+        raw.move,
+        problems,
+    )
     return tuple(float(x) for x in translation), tuple(float(x) for x in rotation)
 
 

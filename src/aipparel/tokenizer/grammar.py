@@ -12,7 +12,8 @@ States and what may follow::
     START        <pattern_start>
     PROMPT       any text, or <pattern_start>            (``start(in_prompt=True)``)
     PATTERN      <panel_start>
-    NAME         name text (at least 1, at most max_name_tokens), then MOVE
+    NAME         name text (at least 1 token, not starting with whitespace, at most
+                 max_name_tokens), then MOVE unless the name repeats an earlier one
     MOVED        an edge command (not a closing one)
     TAG          a stitch tag: <stitch_tag_null> or a tag used fewer than twice
     EDGED        another edge command; a closing one once the panel has 2 edges
@@ -79,11 +80,15 @@ class PatternGrammar:
             if value is not None:
                 special.add(value)
         self.text_mask = ~mask(special)
+        # a name may not start with whitespace (the decoder would strip it to nothing)
+        blank = np.zeros(self.vocab_size, dtype=bool)
+        for i in np.flatnonzero(self.text_mask[: len(tokenizer.text)]):
+            blank[i] = tokenizer.is_blank(int(i))
         open_cmds = [ids[V.EDGE_COMMANDS[k][0]] for k in V.EDGE_COMMANDS]
         close_cmds = [ids[V.EDGE_COMMANDS[k][1]] for k in V.EDGE_COMMANDS]
         self.masks = {
             PATTERN: mask([ids[V.PANEL_START]]),
-            "name_first": self.text_mask.copy(),
+            "name_first": self.text_mask & ~blank,
             "name_more": self.text_mask | mask([ids[V.MOVE]]),
             "name_full": mask([ids[V.MOVE]]),
             MOVED: mask(open_cmds),
@@ -115,12 +120,23 @@ class PatternGrammar:
 
 
 class GrammarState:
-    __slots__ = ("g", "state", "name_len", "edges", "tag_uses", "open_tags", "closing", "_tag_mask")
+    __slots__ = (
+        "g",
+        "state",
+        "name",
+        "names",
+        "edges",
+        "tag_uses",
+        "open_tags",
+        "closing",
+        "_tag_mask",
+    )
 
     def __init__(self, grammar: PatternGrammar, state: int):
         self.g = grammar
         self.state = state
-        self.name_len = 0
+        self.name: list[int] = []  # the current panel name's tokens
+        self.names: set[tuple[int, ...]] = set()  # finished names: no panel may repeat one
         self.edges = 0
         self.tag_uses = np.zeros(V.N_STITCH_TAGS, dtype=np.int8)
         self.open_tags = 0  # tags used exactly once
@@ -139,11 +155,14 @@ class GrammarState:
         """Boolean mask over the vocabulary of the tokens that may come next."""
         g, s = self.g, self.state
         if s == NAME:
-            if self.name_len == 0:
+            n = len(self.name)
+            if n == 0:
                 return g.masks["name_first"]
-            return (
-                g.masks["name_full"] if self.name_len >= g.max_name_tokens else g.masks["name_more"]
-            )
+            if n >= g.max_name_tokens:
+                return g.masks["name_full"]
+            if tuple(self.name) in self.names:  # a repeated name must go on
+                return g.masks["name_first"]
+            return g.masks["name_more"]
         if s == EDGED:
             if self.edges >= g.max_edges - 1:
                 return g.masks["edged_close"]
@@ -176,12 +195,13 @@ class GrammarState:
             if token_id == g.ids[V.PATTERN_END]:
                 self.state = DONE
             else:
-                self.state, self.name_len, self.edges = NAME, 0, 0
+                self.state, self.name, self.edges = NAME, [], 0
         elif s == NAME:
             if token_id == g.ids[V.MOVE]:
+                self.names.add(tuple(self.name))
                 self.state = MOVED
             else:
-                self.name_len += 1
+                self.name.append(token_id)
         elif s in (MOVED, EDGED):
             self.closing = g.kind_of[token_id][1]
             self.edges += 1
