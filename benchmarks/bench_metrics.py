@@ -27,7 +27,7 @@ from pathlib import Path
 
 from aipparel.evaluate import POLICIES, compare, report
 from aipparel.pattern import Pattern, load_pattern
-from aipparel.pattern.validate import is_valid, validate
+from aipparel.pattern.validate import pattern_is_valid
 
 
 def _one_core() -> None:
@@ -86,7 +86,7 @@ def main() -> None:
         ]
 
     load_s, (preds, gts) = best(load, args.repeat)
-    validate_s, valid = best(lambda: [is_valid(validate(p)) for p in preds], args.repeat)
+    validate_s, valid = best(lambda: [pattern_is_valid(p) for p in preds], args.repeat)
 
     per_policy: dict[str, dict] = {}
     for match in POLICIES:

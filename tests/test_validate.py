@@ -108,3 +108,25 @@ def test_arc_radius_against_half_chord(radius, code):
     edges = (Edge(0, 1, Circle(radius, False, True)),) + p.edges[1:]
     codes = _codes(Pattern({"a": dataclasses.replace(p, edges=edges)}))
     assert (code in codes) if code else ("arc_radius_too_small" not in codes)
+
+
+def test_errors_only_mode_finds_the_same_errors():
+    from aipparel.pattern.validate import pattern_is_valid
+
+    a, b = _rect("a", 10, 10), _rect("b", 10, 26)
+    verts = ((0.0, 0.0), (10.0, 10.0), (10.0, 0.0), (0.0, 10.0))
+    bow = Panel("bow", verts, tuple(Edge(i, (i + 1) % 4) for i in range(4)), (0.0, 0.0, 10.0))
+    cases = [
+        Pattern({"a": a, "b": b}, (_st("a", 1, "b", 3),)),  # a warning only
+        Pattern({"a": a, "b": b}, (_st("a", 1, "b", 3), _st("a", 1, "b", 1))),
+        Pattern({"bow": bow}),
+        flared_skirt(),
+    ]
+    for pattern in cases:
+        full = validate(pattern)
+        fast = validate(pattern, warnings=False)
+        assert [f for f in full if f.severity == "error"] == [
+            f for f in fast if f.severity == "error"
+        ]
+        assert "stitch_length_mismatch" not in {f.code for f in fast}
+        assert pattern_is_valid(pattern) == is_valid(full)

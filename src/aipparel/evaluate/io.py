@@ -30,7 +30,7 @@ from aipparel.evaluate.metrics import compare, failure, report
 from aipparel.pattern.collection import read_jsonl_records, read_records
 from aipparel.pattern.errors import SpecError
 from aipparel.pattern.spec import Pattern, load_pattern
-from aipparel.pattern.validate import is_valid, validate
+from aipparel.pattern.validate import pattern_is_valid
 
 
 @dataclass(frozen=True, slots=True)
@@ -138,7 +138,7 @@ def evaluate_sources(pred: str | os.PathLike, gt: str | os.PathLike, match: str 
         elif p.pattern is None:
             samples.append(failure(g.pattern, "undecodable", p.error or "", match, **meta))
         else:
-            valid = is_valid(validate(p.pattern))
+            valid = pattern_is_valid(p.pattern)
             samples.append(compare(p.pattern, g.pattern, match, valid=valid, **meta))
     out = report(samples, match, extra_predictions=sorted(set(preds) - set(truth)))
     return {"pred": str(pred), "gt": str(gt), **out}

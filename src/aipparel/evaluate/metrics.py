@@ -48,7 +48,7 @@ from aipparel.evaluate.features import PanelFeatures, pattern_features, point_di
 from aipparel.evaluate.matching import POLICIES, match_panels
 from aipparel.pattern.placement import quaternion_distance
 from aipparel.pattern.spec import Pattern, Stitch
-from aipparel.pattern.validate import is_valid, validate
+from aipparel.pattern.validate import pattern_is_valid
 
 #: the NeuralTailor / SewFormer key names -> ours
 ALIASES = {
@@ -162,7 +162,7 @@ def compare(
     """
     _check_policy(match)
     if valid is None:
-        valid = is_valid(validate(pred))
+        valid = pattern_is_valid(pred)
     n_pred, n_gt = len(pred.panels), len(gt.panels)
     if features is None:
         pf = pattern_features(pred)

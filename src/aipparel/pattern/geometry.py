@@ -230,6 +230,20 @@ def _bezier_length(cp: np.ndarray, a: float, b: float, whole: float, depth: int)
     return _bezier_length(cp, a, m, left, depth + 1) + _bezier_length(cp, m, b, right, depth + 1)
 
 
+def _arc_segments(arc: Arc, tolerance: float) -> int:
+    # sagitta of a segment of angle a: r (1 - cos(a/2)) <= tol
+    step = 2 * math.acos(max(-1.0, 1 - tolerance / max(arc.radius, 1e-9)))
+    return int(min(max(math.ceil(abs(arc.sweep) / max(step, 1e-6)), 4), 256))
+
+
+def _bezier_segments(cp: np.ndarray, tolerance: float) -> int:
+    # second-difference bound on the flattening error of a Bezier
+    dd = np.diff(cp, n=2, axis=0)
+    n = len(cp) - 1
+    bound = n * (n - 1) * float(np.max(np.hypot(dd[:, 0], dd[:, 1]))) / 8
+    return int(min(max(math.ceil(math.sqrt(bound / tolerance)), 4), 128))
+
+
 def curve_segments(start, end, curvature: Curvature | None, tolerance: float = 0.05) -> int:
     """How many straight segments approximate the edge within about ``tolerance`` cm."""
     if curvature is None:
@@ -238,16 +252,10 @@ def curve_segments(start, end, curvature: Curvature | None, tolerance: float = 0
         s, e = _as_point(start), _as_point(end)
         if np.array_equal(s, e):
             return 1
-        arc = arc_geometry(s, e, curvature.radius, curvature.large_arc, curvature.right)
-        # sagitta of a segment of angle a: r (1 - cos(a/2)) <= tol
-        step = 2 * math.acos(max(-1.0, 1 - tolerance / max(arc.radius, 1e-9)))
-        return int(min(max(math.ceil(abs(arc.sweep) / max(step, 1e-6)), 4), 256))
-    cp = bezier_controls(start, end, curvature)
-    # second-difference bound on the flattening error of a Bezier
-    dd = np.diff(cp, n=2, axis=0)
-    n = len(cp) - 1
-    bound = n * (n - 1) * float(np.max(np.hypot(dd[:, 0], dd[:, 1]))) / 8
-    return int(min(max(math.ceil(math.sqrt(bound / tolerance)), 4), 128))
+        return _arc_segments(
+            arc_geometry(s, e, curvature.radius, curvature.large_arc, curvature.right), tolerance
+        )
+    return _bezier_segments(bezier_controls(start, end, curvature), tolerance)
 
 
 def sample_edge(start, end, curvature: Curvature | None, n: int | None = None) -> np.ndarray:
@@ -308,13 +316,18 @@ def panel_outline(panel: Panel, tolerance: float = 0.05) -> np.ndarray:
     parts = []
     for edge in panel.edges:
         s, e = edge_ends(panel, edge)
-        if edge.curvature is None:
+        c = edge.curvature
+        if c is None or np.array_equal(s, e):
             parts.append(s[None])
+            continue
+        if isinstance(c, Circle):  # one arc geometry for both the count and the points
+            arc = arc_geometry(s, e, c.radius, c.large_arc, c.right)
+            pts = arc.point(np.linspace(0.0, 1.0, _arc_segments(arc, tolerance) + 1)[:-1])
         else:
-            n = curve_segments(s, e, edge.curvature, tolerance)
-            pts = edge_point(s, e, edge.curvature, np.linspace(0.0, 1.0, n + 1)[:-1])
-            pts[0] = s  # exactly the vertex, not cos/sin of it
-            parts.append(pts)
+            cp = bezier_controls(s, e, c)
+            pts = _bezier(cp, np.linspace(0.0, 1.0, _bezier_segments(cp, tolerance) + 1)[:-1])
+        pts[0] = s  # exactly the vertex, not cos/sin of it
+        parts.append(pts)
     if not parts:
         return np.zeros((0, 2))
     return np.vstack(parts)

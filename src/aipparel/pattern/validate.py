@@ -66,6 +66,11 @@ def is_valid(findings: list[Finding]) -> bool:
     return not any(f.severity == "error" for f in findings)
 
 
+def pattern_is_valid(pattern: Pattern) -> bool:
+    """True when the pattern has no validation error (warnings are not computed)."""
+    return is_valid(validate(pattern, warnings=False))
+
+
 def _err(code: str, message: str, panel=None, edge=None, path="") -> Finding:
     return Finding("error", code, message, panel, edge, path)
 
@@ -211,7 +216,7 @@ def _panel_geometry(name: str, panel: Panel) -> tuple[list[Finding], np.ndarray 
     if any(f.severity == "error" for f in out) or len(panel.vertices) < 3 or n < 2:
         return out, None
     outline = panel_outline(panel)
-    if len(np.unique(outline, axis=0)) < 3:
+    if _distinct_points_below_3(outline):
         out.append(
             _err(
                 "no_area",
@@ -224,6 +229,16 @@ def _panel_geometry(name: str, panel: Panel) -> tuple[list[Finding], np.ndarray 
         return out, None
     out.extend(_crossings(name, panel, outline))
     return out, outline
+
+
+def _distinct_points_below_3(outline: np.ndarray) -> bool:
+    if len(outline) < 3:
+        return True
+    other = (outline != outline[0]).any(axis=1)
+    if not other.any():
+        return True
+    third = other & (outline != outline[other][0]).any(axis=1)
+    return not third.any()
 
 
 def _crossings(name: str, panel: Panel, outline: np.ndarray) -> list[Finding]:
@@ -295,12 +310,13 @@ def _orientation(name: str, panel: Panel, outline: np.ndarray) -> Finding | None
     axis to the panel's centroid. Panels almost edge-on to it are not judged.
     """
     x, y = outline[:, 0], outline[:, 1]
-    cross = x * np.roll(y, -1) - np.roll(x, -1) * y
+    xn, yn = np.append(x[1:], x[0]), np.append(y[1:], y[0])
+    cross = x * yn - xn * y
     area = float(cross.sum()) / 2  # the sampled outline's signed area: its sign is all we need
     if area == 0:
         return None
-    cx = float(((x + np.roll(x, -1)) * cross).sum()) / (6 * area)
-    cy = float(((y + np.roll(y, -1)) * cross).sum()) / (6 * area)
+    cx = float(((x + xn) * cross).sum()) / (6 * area)
+    cy = float(((y + yn) * cross).sum()) / (6 * area)
     c3 = to_world(panel, [[cx, cy]])[0]
     outward = np.array([c3[0], 0.0, c3[2]])
     norm = float(np.linalg.norm(outward))
@@ -322,7 +338,7 @@ def _orientation(name: str, panel: Panel, outline: np.ndarray) -> Finding | None
 # --------------------------------------------------------------------------- stitches
 
 
-def _stitches(pattern: Pattern, usable: set[str]) -> list[Finding]:
+def _stitches(pattern: Pattern, usable: set[str], lengths: bool = True) -> list[Finding]:
     out: list[Finding] = []
     seen: dict[tuple[str, int], int] = {}
     for k, st in enumerate(pattern.stitches):
@@ -354,7 +370,7 @@ def _stitches(pattern: Pattern, usable: set[str]) -> list[Finding]:
                 )
             else:
                 seen[key] = k
-        if sides[0][0] not in usable or sides[1][0] not in usable:
+        if not lengths or sides[0][0] not in usable or sides[1][0] not in usable:
             continue
         pa, pb = pattern.panels[sides[0][0]], pattern.panels[sides[1][0]]
         (la, ha), (lb, hb) = (
@@ -409,8 +425,12 @@ def _panel_order(pattern: Pattern) -> list[Finding]:
 # --------------------------------------------------------------------------- entry point
 
 
-def validate(pattern: Pattern) -> list[Finding]:
-    """All findings in a stable order: per panel (file order), stitches, panel_order."""
+def validate(pattern: Pattern, warnings: bool = True) -> list[Finding]:
+    """All findings in a stable order: per panel (file order), stitches, panel_order.
+
+    ``warnings=False`` skips the checks that can only warn (orientation, stitched
+    lengths): the same errors, about twice as fast, for when only validity counts.
+    """
     structure = structural_errors(pattern)
     findings: list[Finding] = []
     broken = {f.panel for f in structure if f.code == "index_out_of_range"}
@@ -423,11 +443,11 @@ def validate(pattern: Pattern) -> list[Finding]:
         findings.extend(geo)
         if outline is not None:
             usable.add(name)
-            inverted = _orientation(name, panel, outline)
+            inverted = _orientation(name, panel, outline) if warnings else None
             if inverted:
                 findings.append(inverted)
     findings.extend(f for f in structure if f.code.startswith("stitch_"))
-    findings.extend(_stitches(pattern, usable))
+    findings.extend(_stitches(pattern, usable, lengths=warnings))
     findings.extend(_panel_order(pattern))
     if not pattern.panels:
         findings.append(_err("no_panels", "the pattern has no panels", None, None, "panels"))
