@@ -42,12 +42,22 @@ from aipparel.pattern.placement import quaternion_to_euler, translation_from_uni
 from aipparel.pattern.spec import Circle, Cubic, Edge, Panel, Pattern, Quadratic, Stitch, StitchSide
 from aipparel.tokenizer import vocab as V
 
+#: problems with the regressed values, not with the token structure
+VALUE_PROBLEMS = frozenset(
+    {"missing_parameters", "degenerate_curve", "bad_rotation", "value_clamped"}
+)
+
 
 @dataclass(frozen=True)
 class Problem:
     code: str
     message: str
     position: int | None = None  # token index
+
+    @property
+    def structural(self) -> bool:
+        """True for a fault of the token sequence; False for one of the values."""
+        return self.code not in VALUE_PROBLEMS
 
     def __str__(self) -> str:
         at = f" at token {self.position}" if self.position is not None else ""
@@ -62,6 +72,11 @@ class Decoded:
     @property
     def ok(self) -> bool:
         return not self.problems
+
+    @property
+    def structure_ok(self) -> bool:
+        """No fault of the token sequence (value problems allowed)."""
+        return not any(p.structural for p in self.problems)
 
 
 @dataclass

@@ -10,7 +10,8 @@ returns False (leaving the state unchanged) for a token the grammar forbids.
 States and what may follow::
 
     START        <pattern_start>
-    PROMPT       any text, or <pattern_start>            (``start(in_prompt=True)``)
+    PROMPT       any text (at most max_prefix_tokens), or <pattern_start>
+                 (``start(in_prompt=True)``: the answer's words before the pattern)
     PATTERN      <panel_start>
     NAME         name text (at least 1 token, not starting with whitespace, at most
                  max_name_tokens), then MOVE unless the name repeats an earlier one
@@ -55,6 +56,7 @@ class PatternGrammar:
         require_paired: bool = True,
         max_name_tokens: int = 16,
         max_edges: int = 64,
+        max_prefix_tokens: int = 48,
     ):
         ids = tokenizer.token_ids
         self.vocab_size = vocab_size or len(tokenizer.text)
@@ -62,6 +64,7 @@ class PatternGrammar:
         self.require_paired = require_paired
         self.max_name_tokens = max_name_tokens
         self.max_edges = max_edges
+        self.max_prefix_tokens = max_prefix_tokens
         self.ids = ids
         self.kind_of: dict[int, tuple[str, bool]] = {
             ids[c]: V.COMMAND_KIND[c] for c in V.COMMAND_KIND
@@ -74,7 +77,7 @@ class PatternGrammar:
             m[list(token_ids)] = True
             return m
 
-        special = set(ids.values())
+        special = set(ids.values()) | set(getattr(tokenizer.text, "all_special_ids", []))
         for name in ("bos_token_id", "eos_token_id", "pad_token_id", "unk_token_id"):
             value = getattr(tokenizer.text, name, None)
             if value is not None:
@@ -124,6 +127,7 @@ class GrammarState:
         "g",
         "state",
         "name",
+        "prefix",
         "names",
         "edges",
         "tag_uses",
@@ -138,6 +142,7 @@ class GrammarState:
         self.name: list[int] = []  # the current panel name's tokens
         self.names: set[tuple[int, ...]] = set()  # finished names: no panel may repeat one
         self.edges = 0
+        self.prefix = 0  # free-text tokens before <pattern_start>
         self.tag_uses = np.zeros(V.N_STITCH_TAGS, dtype=np.int8)
         self.open_tags = 0  # tags used exactly once
         self.closing = False
@@ -175,10 +180,45 @@ class GrammarState:
                     m[[g.ids[V.STITCH_TAGS[k]] for k in full]] = False
                 self._tag_mask = m
             return self._tag_mask
+        if s == PROMPT and self.prefix >= g.max_prefix_tokens:
+            return g.masks[START]
         if s == PANELS:
             paired = not g.require_paired or self.open_tags == 0
             return g.masks["panels_any"] if paired else g.masks["panels_open"]
         return g.masks[s]
+
+    def finishing(self) -> np.ndarray:
+        """The allowed tokens that lead to ``<pattern_end>`` by the shortest path: what
+        generation uses when its token budget runs out. Open tags are paired on the
+        next edges, a panel closes once it has 3 vertices, no new panel starts unless
+        a tag still waits for its partner."""
+        g, s = self.g, self.state
+        if s in (START, PROMPT):
+            return g.masks[START]
+        allowed = self.allowed()
+        if s == NAME and self.name and tuple(self.name) not in self.names:
+            return g.masks["name_full"]
+        if s == EDGED and self.edges < g.max_edges - 1:
+            if self.edges >= 2 and self.open_tags == 0:
+                return g.masks["edged_close"]
+            return g.masks["edged_open"]  # pair the open tags in this panel
+        if s == TAG:
+            m = np.zeros_like(allowed)
+            if self.open_tags:
+                open_ids = [g.ids[V.STITCH_TAGS[k]] for k in np.flatnonzero(self.tag_uses == 1)]
+                m[open_ids] = True
+            else:
+                m[g.null_tag] = True
+            return m & allowed
+        if s == PANELS and self.open_tags == 0:
+            return allowed & ~g.masks["panels_open"]  # <pattern_end>
+        return allowed
+
+    def finishing_cost(self) -> int:
+        """An upper bound on the tokens :meth:`finishing` needs to reach end-of-sequence."""
+        # pair every open tag (2 tokens an edge), 3 edges for a new panel, its name,
+        # and the markers: <panel_start>, MOVE, <panel_end>, <pattern_end>, eos
+        return 2 * self.open_tags + 2 * 3 + self.g.max_name_tokens + 6
 
     def allowed_ids(self) -> list[int]:
         return np.flatnonzero(self.allowed()).tolist()
@@ -191,6 +231,8 @@ class GrammarState:
         if s in (START, PROMPT):
             if token_id == g.ids[V.PATTERN_START]:
                 self.state = PATTERN
+            else:
+                self.prefix += 1
         elif s == PATTERN or s == PANELS:
             if token_id == g.ids[V.PATTERN_END]:
                 self.state = DONE

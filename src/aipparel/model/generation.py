@@ -1,0 +1,161 @@
+"""Generation with the regression loop: KV cache, left padding, optional grammar.
+
+At every step the backbone's last hidden state gives the next token's logits.
+When the chosen token is a command, the matching head reads that same hidden
+state (the position that predicts the command), its values are embedded by the
+positional-embedding MLP and added to the command token's input embedding for
+the next step, exactly as training feeds the ground truth. With ``constrained``
+the tokenizer's grammar masks the logits, so every output decodes into a pattern
+with paired stitch tags.
+
+Batches are left-padded with explicit position ids, so a sequence gets the same
+positions, and hence the same result, as it would alone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+from aipparel.tokenizer import vocab as V
+from aipparel.tokenizer.grammar import PatternGrammar
+
+
+@dataclass
+class Generated:
+    pattern: object  # aipparel.pattern.Pattern
+    problems: list = field(default_factory=list)
+    text: str = ""
+    ids: np.ndarray | None = None  # the generated tokens (answer only)
+    params: np.ndarray | None = None  # (len(ids), 8) regressed values, normalised
+
+
+def _grammar(model) -> PatternGrammar:
+    g = getattr(model, "_grammar_cache", None)
+    if g is None or g.vocab_size != model.backbone.get_input_embeddings().weight.shape[0]:
+        g = PatternGrammar(
+            model.tokenizer, vocab_size=model.backbone.get_input_embeddings().weight.shape[0]
+        )
+        model._grammar_cache = g
+    return g
+
+
+def _sample(
+    logits: torch.Tensor, temperature: float, top_p: float, gen: torch.Generator | None
+) -> torch.Tensor:
+    if temperature <= 0:
+        return logits.argmax(-1)
+    probs = torch.softmax(logits / temperature, dim=-1)
+    if top_p < 1.0:
+        sorted_p, order = probs.sort(dim=-1, descending=True)
+        keep = sorted_p.cumsum(-1) - sorted_p < top_p
+        sorted_p = sorted_p * keep
+        probs = torch.zeros_like(probs).scatter(-1, order, sorted_p)
+    probs = probs / probs.sum(-1, keepdim=True)
+    return torch.multinomial(probs, 1, generator=gen).squeeze(-1)
+
+
+def _values(model, hidden: torch.Tensor, token: torch.Tensor) -> torch.Tensor:
+    """(B, 8) regressed values for the chosen tokens (zero for non-commands)."""
+    edge = model.edge_head(hidden).float()
+    move = torch.nn.functional.pad(model.predict_move(hidden), (0, 1))
+    is_move = (token == model.move_id)[:, None]
+    is_edge = model._is_command(token)[:, None]
+    return torch.where(is_move, move, torch.where(is_edge, edge, torch.zeros_like(edge)))
+
+
+def _channel_mask(model, token: torch.Tensor) -> torch.Tensor:
+    out = torch.zeros(token.shape[0], V.N_CHANNELS, dtype=torch.bool, device=token.device)
+    for cmd, channels in [(V.MOVE, V.MOVE_CHANNELS), *V.EDGE_CHANNELS.items()]:
+        rows = token == model.tokenizer.id(cmd)
+        if rows.any() and channels:
+            out[
+                rows.nonzero(as_tuple=True)[0][:, None], torch.tensor(channels, device=token.device)
+            ] = True
+    return out
+
+
+def generate(
+    model, prompts, max_new_tokens, temperature, top_p, constrained, seed, pixel_values, use_cache
+):
+    device = next(model.parameters()).device
+    tok = model.tokenizer
+    text = tok.text
+    pad_id = text.pad_token_id if text.pad_token_id is not None else text.eos_token_id
+    eos_id = text.eos_token_id
+    b = len(prompts)
+    lengths = [len(p.input_ids) for p in prompts]
+    width = max(lengths)
+    ids = torch.full((b, width), pad_id, dtype=torch.long)
+    params = torch.zeros((b, width, V.N_CHANNELS), dtype=torch.float32)
+    pmask = torch.zeros((b, width, V.N_CHANNELS), dtype=torch.bool)
+    attn = torch.zeros((b, width), dtype=torch.long)
+    for i, p in enumerate(prompts):  # left padding
+        n = lengths[i]
+        ids[i, width - n :] = torch.as_tensor(p.input_ids)
+        params[i, width - n :] = torch.as_tensor(np.asarray(p.params, dtype=np.float32))
+        pmask[i, width - n :] = torch.as_tensor(p.param_mask)
+        attn[i, width - n :] = 1
+    ids, params, pmask, attn = ids.to(device), params.to(device), pmask.to(device), attn.to(device)
+    gen = torch.Generator(device="cpu").manual_seed(seed) if seed is not None else None
+    grammar = _grammar(model) if constrained else None
+    states = [grammar.start(in_prompt=True) for _ in range(b)] if grammar else None
+
+    embeds = model.embed(ids, params, pmask, pixel_values)
+    positions = (attn.cumsum(-1) - 1).clamp(min=0)
+    out = model._backbone(embeds, attn, positions, use_cache=use_cache)
+    cache = out.cache if use_cache else None
+    hidden = out.hidden_states[-1][:, -1]
+    logits = out.logits[:, -1].float()
+    done = torch.zeros(b, dtype=torch.bool, device=device)
+    new_ids: list[list[int]] = [[] for _ in range(b)]
+    new_params: list[list[np.ndarray]] = [[] for _ in range(b)]
+    all_embeds = embeds
+    for _step in range(max_new_tokens):
+        if states is not None:
+            left = max_new_tokens - _step
+            mask = torch.from_numpy(
+                np.stack(
+                    [s.finishing() if left <= s.finishing_cost() else s.allowed() for s in states]
+                )
+            ).to(device)
+            logits = logits.masked_fill(~mask[:, : logits.shape[-1]], float("-inf"))
+        nxt = _sample(logits, temperature, top_p, gen).to(device)
+        nxt = torch.where(done, torch.full_like(nxt, pad_id), nxt)
+        values = _values(model, hidden, nxt)
+        chans = _channel_mask(model, nxt)
+        for i in range(b):
+            if done[i]:
+                continue
+            t = int(nxt[i])
+            new_ids[i].append(t)
+            new_params[i].append(values[i].cpu().numpy())
+            if states is not None:
+                states[i].advance(t)
+            if t == eos_id:
+                done[i] = True
+        if done.all():
+            break
+        step_embed = model.embed(nxt[:, None], values[:, None], chans[:, None])
+        attn = torch.cat([attn, attn.new_ones(b, 1)], dim=1)
+        positions = (attn.cumsum(-1) - 1).clamp(min=0)
+        if use_cache:
+            out = model._backbone(step_embed, attn, positions[:, -1:], cache=cache, use_cache=True)
+            cache = out.cache
+        else:
+            all_embeds = torch.cat([all_embeds, step_embed], dim=1)
+            out = model._backbone(all_embeds, attn, positions)
+        hidden = out.hidden_states[-1][:, -1]
+        logits = out.logits[:, -1].float()
+
+    results = []
+    for i in range(b):
+        gen_ids = np.asarray(new_ids[i], dtype=np.int64)
+        gen_params = np.stack(new_params[i]) if new_params[i] else np.zeros((0, V.N_CHANNELS))
+        decoded = tok.decode(gen_ids, gen_params)
+        results.append(
+            Generated(decoded.pattern, decoded.problems, tok.to_text(gen_ids), gen_ids, gen_params)
+        )
+    return results

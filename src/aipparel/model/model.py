@@ -1,0 +1,390 @@
+"""The AIpparel model: a Hugging Face language model that writes sewing patterns.
+
+It composes
+
+- a *backbone*: any ``AutoModelForCausalLM`` (a small Llama built from a config
+  by default) or a ``LlavaForConditionalGeneration`` (CLIP tower + projector +
+  language model, e.g. llava-1.5-7b-hf from a local folder), whose vocabulary is
+  extended by the 122 pattern tokens (new rows initialised to the mean of the
+  existing ones, the paper's intent);
+- two regression heads, 2-layer MLPs ``D -> D -> 8`` (edges) and ``D -> D -> 7``
+  (MOVE), that read the final-layer hidden state at the position that *predicts*
+  a command token (the token before it);
+- two positional-embedding MLPs ``2 -> D -> D`` (an edge's end point) and
+  ``7 -> D -> D`` (a panel's universal translation + quaternion) whose output is
+  added to the command token's input embedding; their inputs are quantised to 256
+  levels ([-4, 4] normalised for points and translations, [-1, 1] for
+  quaternions). Training feeds the ground truth, generation the regressed values.
+
+The last layers of the heads and of the embedding MLPs start at zero (the paper's
+intent; the original code never called its initialiser). Vision parts are frozen
+unless asked otherwise.
+
+Loss = cross-entropy on the answer tokens + ``regression_weight`` (0.1) x the sum,
+over the command types (MOVE, LINE, CURVE, ...), of the mean squared L2 error of
+the supervised channels of that type, on the answer pattern only.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from aipparel.tokenizer import vocab as V
+from aipparel.tokenizer.stats import EDGE_RANGE, QUANT_LEVELS, QUAT_RANGE
+
+CONFIG_NAME = "aipparel_config.json"
+HEADS_NAME = "aipparel_heads.safetensors"
+
+
+@dataclass
+class AIpparelConfig:
+    hidden_size: int
+    regression_weight: float = 0.1
+    quant_levels: int = QUANT_LEVELS
+    freeze_vision: bool = True
+    backbone_class: str = "AutoModelForCausalLM"
+    image_token: str | None = None
+    n_image_tokens: int = 0
+    stitch_seed: int = 0
+    extra: dict = field(default_factory=dict)
+
+
+def _mlp(d_in: int, d_hidden: int, d_out: int) -> nn.Sequential:
+    mlp = nn.Sequential(nn.Linear(d_in, d_hidden), nn.ReLU(), nn.Linear(d_hidden, d_out))
+    nn.init.zeros_(mlp[2].weight)  # zero-initialised last layer: starts as a no-op
+    nn.init.zeros_(mlp[2].bias)
+    return mlp
+
+
+def quantize_torch(
+    z: torch.Tensor, lo: float, hi: float, levels: int = QUANT_LEVELS
+) -> torch.Tensor:
+    """Bin centres of ``z`` clipped to [lo, hi] (NaN -> the middle bin)."""
+    z = torch.nan_to_num(z, nan=0.0, posinf=hi, neginf=lo).clamp(lo, hi)
+    width = (hi - lo) / levels
+    idx = torch.floor((z - lo) / width).clamp(0, levels - 1)
+    return lo + (idx + 0.5) * width
+
+
+def init_new_embeddings(backbone, n_old: int) -> None:
+    """New token rows (input and, when untied, output) = the mean of the old rows."""
+    for emb in (backbone.get_input_embeddings(), backbone.get_output_embeddings()):
+        if emb is None or emb.weight.shape[0] <= n_old:
+            continue
+        with torch.no_grad():
+            emb.weight[n_old:] = emb.weight[:n_old].mean(dim=0, keepdim=True)
+
+
+class AIpparelModel(nn.Module):
+    def __init__(
+        self,
+        backbone,
+        tokenizer,
+        config: AIpparelConfig | None = None,
+        *,
+        init_new_tokens: bool = True,
+    ):
+        super().__init__()
+        self.tokenizer = tokenizer  # a PatternTokenizer
+        n_vocab = len(tokenizer.text)
+        n_old = backbone.get_input_embeddings().weight.shape[0]
+        if n_old != n_vocab:
+            backbone.resize_token_embeddings(n_vocab, mean_resizing=False)
+            if init_new_tokens and n_vocab > n_old:
+                init_new_embeddings(backbone, n_old)
+        self.backbone = backbone
+        d = backbone.get_input_embeddings().weight.shape[1]
+        self.config = config or AIpparelConfig(
+            hidden_size=d, backbone_class=type(backbone).__name__
+        )
+        self.config.hidden_size = d
+        self.edge_head = _mlp(d, d, V.N_CHANNELS)
+        self.move_head = _mlp(d, d, 7)
+        self.edge_embed = _mlp(2, d, d)
+        self.move_embed = _mlp(7, d, d)
+        ids = tokenizer.token_ids
+        self.move_id = ids[V.MOVE]
+        cmd_ids = [ids[c] for c in V.EDGE_CHANNELS]
+        self.register_buffer(
+            "command_ids", torch.tensor(cmd_ids, dtype=torch.long), persistent=False
+        )
+        # MOVE predictions are residuals around "no rotation, mean translation", so a
+        # zero-initialised head starts at a valid placement rather than a zero quaternion
+        identity = tokenizer.normalise_move(
+            np.array([*tokenizer.stats.translation_shift, 0.0, 0.0, 0.0, 1.0])
+        )
+        self.register_buffer(
+            "move_bias", torch.tensor(identity, dtype=torch.float32), persistent=False
+        )
+        # the normalised origin: the end point of a closing command
+        origin = (0.0 - torch.tensor(tokenizer.stats.vertex_shift)) / torch.tensor(
+            tokenizer.stats.vertex_scale
+        )
+        self.register_buffer("origin", origin.float(), persistent=False)
+        self.image_token_id = (
+            tokenizer.text.convert_tokens_to_ids(self.config.image_token)
+            if self.config.image_token
+            else None
+        )
+        if self.config.freeze_vision:
+            self.freeze_vision()
+
+    # ------------------------------------------------------------------ parts
+    @property
+    def is_llava(self) -> bool:
+        return hasattr(self.backbone, "get_image_features")
+
+    def freeze_vision(self) -> None:
+        inner = getattr(self.backbone, "model", self.backbone)
+        for name in ("vision_tower", "multi_modal_projector"):
+            part = getattr(inner, name, None)
+            if part is not None:
+                for p in part.parameters():
+                    p.requires_grad_(False)
+
+    def image_features(self, pixel_values: torch.Tensor) -> torch.Tensor:
+        """(B, N, D) projected image features (LLaVA's tower + projector)."""
+        cfg = self.backbone.config
+        feats = self.backbone.get_image_features(
+            pixel_values=pixel_values,
+            vision_feature_layer=cfg.vision_feature_layer,
+            vision_feature_select_strategy=cfg.vision_feature_select_strategy,
+        )
+        if hasattr(feats, "pooler_output") and not torch.is_tensor(feats):
+            feats = feats.pooler_output
+        if isinstance(feats, (list, tuple)):
+            feats = torch.stack(list(feats))
+        return feats
+
+    def predict_move(self, hidden: torch.Tensor) -> torch.Tensor:
+        """(..., 7) normalised MOVE values from hidden states."""
+        return self.move_head(hidden).float() + self.move_bias
+
+    def _is_command(self, ids: torch.Tensor) -> torch.Tensor:
+        return torch.isin(ids, self.command_ids)
+
+    def position_embedding(
+        self, ids: torch.Tensor, params: torch.Tensor, param_mask: torch.Tensor
+    ) -> torch.Tensor:
+        """(B, L, D): the embedding of each command token's values (zero elsewhere)."""
+        params = params.to(self.edge_embed[0].weight.dtype)
+        is_move = ids == self.move_id
+        is_edge = self._is_command(ids)
+        end = torch.where(param_mask[..., 0:1], params[..., 0:2], self.origin.to(params.dtype))
+        end = quantize_torch(end, *EDGE_RANGE)
+        move = torch.cat(
+            [
+                quantize_torch(params[..., 0:3], *EDGE_RANGE),
+                quantize_torch(params[..., 3:7], *QUAT_RANGE),
+            ],
+            dim=-1,
+        )
+        out = self.edge_embed(end) * is_edge[..., None] + self.move_embed(move) * is_move[..., None]
+        return out
+
+    def embed(
+        self, ids, params, param_mask, pixel_values=None, image_positions=None
+    ) -> torch.Tensor:
+        emb = self.backbone.get_input_embeddings()(ids)
+        emb = emb + self.position_embedding(ids, params, param_mask).to(emb.dtype)
+        if pixel_values is not None:
+            feats = self.image_features(pixel_values).to(emb.dtype)  # (B, N, D)
+            mask = ids == self.image_token_id
+            n = int(mask.sum(dim=1).max().item()) if mask.any() else 0
+            if n != feats.shape[1] or not torch.all(mask.sum(dim=1) == n):
+                raise ValueError(
+                    f"{n} image placeholders per sample but the image gives {feats.shape[1]} features"
+                )
+            emb = emb.masked_scatter(mask[..., None], feats.reshape(-1, feats.shape[-1]))
+        return emb
+
+    def _backbone(self, embeds, attention_mask, position_ids=None, cache=None, use_cache=False):
+        """One backbone call on input embeddings; ``out.cache`` holds the KV cache."""
+        kwargs = dict(
+            inputs_embeds=embeds,
+            attention_mask=attention_mask,
+            position_ids=position_ids,
+            output_hidden_states=True,
+            return_dict=True,
+        )
+        if use_cache:
+            kwargs["cache"] = cache
+            kwargs["use_cache"] = True
+        else:
+            kwargs["use_cache"] = False
+        return self.backbone(**kwargs)
+
+    # ------------------------------------------------------------------ training
+    def forward(
+        self,
+        input_ids,
+        attention_mask,
+        labels,
+        params,
+        param_mask,
+        regress_mask,
+        pixel_values=None,
+        **_,
+    ) -> dict:
+        """Teacher-forced loss. Returns ``loss`` and its parts (floats under ``parts``)."""
+        embeds = self.embed(input_ids, params, param_mask, pixel_values)
+        position_ids = (attention_mask.long().cumsum(-1) - 1).clamp(min=0)
+        out = self._backbone(embeds, attention_mask, position_ids)
+        logits = out.logits[:, :-1].float()
+        target = labels[:, 1:]
+        ce = F.cross_entropy(
+            logits.reshape(-1, logits.shape[-1]), target.reshape(-1), ignore_index=-100
+        )
+        hidden = out.hidden_states[-1][:, :-1]  # position t predicts token t + 1
+        nxt_ids, nxt_params, nxt_mask = input_ids[:, 1:], params[:, 1:].float(), regress_mask[:, 1:]
+        parts: dict[str, float] = {"ce": float(ce.detach())}
+        reg = hidden.new_zeros((), dtype=torch.float32)
+        pred_edge = self.edge_head(hidden).float()
+        pred_move = self.predict_move(hidden)
+        for cmd in [V.MOVE, *V.EDGE_CHANNELS]:
+            tid = self.tokenizer.id(cmd)
+            where = (nxt_ids == tid) & nxt_mask.any(-1)
+            if not where.any():
+                continue
+            pred = pred_move if cmd == V.MOVE else pred_edge
+            width = pred.shape[-1]
+            m = nxt_mask[..., :width][where].float()
+            err = ((pred[where] - nxt_params[..., :width][where]) ** 2 * m).sum(
+                -1
+            )  # squared L2 per token
+            term = err.mean()
+            parts[f"l2_{cmd.strip('<>').replace('pattern_cmd_', '')}"] = float(term.detach())
+            reg = reg + term
+        loss = ce + self.config.regression_weight * reg
+        parts["regression"] = float(reg.detach())
+        parts["loss"] = float(loss.detach())
+        return {"loss": loss, "parts": parts, "logits": out.logits}
+
+    # ------------------------------------------------------------------ generation
+    @torch.no_grad()
+    def generate(
+        self,
+        prompts: list,
+        max_new_tokens: int = 1024,
+        temperature: float = 0.0,
+        top_p: float = 1.0,
+        constrained: bool = True,
+        seed: int | None = None,
+        pixel_values=None,
+        use_cache: bool = True,
+    ) -> list:
+        """Patterns for a batch of prompts (``prompts.Example`` values built by
+        ``build_prompt``). Greedy when ``temperature`` is 0, else temperature / top-p
+        sampling. Left padding; results equal batch-1 ones."""
+        from aipparel.model.generation import generate
+
+        return generate(
+            self,
+            prompts,
+            max_new_tokens,
+            temperature,
+            top_p,
+            constrained,
+            seed,
+            pixel_values,
+            use_cache,
+        )
+
+    # ------------------------------------------------------------------ save / load
+    def heads_state(self) -> dict[str, torch.Tensor]:
+        out = {}
+        for name in ("edge_head", "move_head", "edge_embed", "move_embed"):
+            for k, v in getattr(self, name).state_dict().items():
+                out[f"{name}.{k}"] = v.detach().contiguous()
+        return out
+
+    def save_pretrained(self, path: str | os.PathLike) -> Path:
+        """Backbone (safetensors), heads (safetensors), config, text tokenizer, statistics."""
+        from safetensors.torch import save_file
+
+        path = Path(path)
+        path.mkdir(parents=True, exist_ok=True)
+        self.backbone.save_pretrained(path / "backbone", safe_serialization=True)
+        self.tokenizer.text.save_pretrained(path / "tokenizer")
+        self.tokenizer.stats.save(path / "stats.json")
+        save_file(self.heads_state(), str(path / HEADS_NAME))
+        cfg = asdict(self.config)
+        cfg["stitch_seed"] = self.tokenizer.stitch_seed
+        (path / CONFIG_NAME).write_text(json.dumps(cfg, indent=2) + "\n")
+        return path
+
+    @classmethod
+    def from_pretrained(cls, path: str | os.PathLike, torch_dtype=None) -> AIpparelModel:
+        from safetensors.torch import load_file
+        from transformers import AutoModelForCausalLM, AutoTokenizer
+
+        from aipparel.tokenizer.commands import PatternTokenizer
+        from aipparel.tokenizer.stats import NormStats
+
+        path = Path(path)
+        if not (path / CONFIG_NAME).exists():
+            raise FileNotFoundError(f"{path}: no {CONFIG_NAME} (not a saved AIpparel model)")
+        cfg = AIpparelConfig(**json.loads((path / CONFIG_NAME).read_text()))
+        text = AutoTokenizer.from_pretrained(str(path / "tokenizer"), local_files_only=True)
+        tok = PatternTokenizer(text, NormStats.load(path / "stats.json"), cfg.stitch_seed)
+        if cfg.backbone_class == "LlavaForConditionalGeneration":
+            from transformers import LlavaForConditionalGeneration as Loader
+        else:
+            Loader = AutoModelForCausalLM  # noqa: N806
+        backbone = Loader.from_pretrained(
+            str(path / "backbone"), local_files_only=True, dtype=torch_dtype
+        )
+        model = cls(backbone, tok, cfg, init_new_tokens=False)
+        state = load_file(str(path / HEADS_NAME))
+        for name in ("edge_head", "move_head", "edge_embed", "move_embed"):
+            part = {k[len(name) + 1 :]: v for k, v in state.items() if k.startswith(name + ".")}
+            getattr(model, name).load_state_dict(part)
+        model.eval()
+        return model
+
+
+def small_llama(
+    tokenizer,
+    hidden: int = 256,
+    layers: int = 4,
+    heads: int = 4,
+    max_positions: int = 2048,
+    seed: int = 0,
+):
+    """A Llama built from a config (no download), sized for these CPUs."""
+    from transformers import LlamaConfig, LlamaForCausalLM
+
+    torch.manual_seed(seed)
+    text = tokenizer.text
+    config = LlamaConfig(
+        vocab_size=len(text),
+        hidden_size=hidden,
+        intermediate_size=hidden * 4 * 2 // 3 // 8 * 8 or 8,
+        num_hidden_layers=layers,
+        num_attention_heads=heads,
+        num_key_value_heads=heads,
+        max_position_embeddings=max_positions,
+        bos_token_id=text.bos_token_id,
+        eos_token_id=text.eos_token_id,
+        pad_token_id=text.pad_token_id,
+        tie_word_embeddings=False,
+    )
+    return LlamaForCausalLM(config)
+
+
+def build_model(tokenizer, backbone=None, **small) -> AIpparelModel:
+    """An AIpparel model on ``backbone`` (default: :func:`small_llama`)."""
+    backbone = backbone if backbone is not None else small_llama(tokenizer, **small)
+    return AIpparelModel(backbone, tokenizer)
+
+
+def as_numpy(t: torch.Tensor) -> np.ndarray:
+    return t.detach().cpu().numpy()
