@@ -349,3 +349,20 @@ def test_loading_a_plain_causal_lm_folder_as_backbone(tmp_path):
 def test_from_pretrained_refuses_a_folder_that_is_not_a_model(tmp_path):
     with pytest.raises(FileNotFoundError, match="not a saved AIpparel model"):
         AIpparelModel.from_pretrained(tmp_path)
+
+
+def test_generation_with_images_on_tiny_llava():
+    tok = _tok(image=True)
+    model = _tiny_llava(tok).eval()
+    n_img = model.config.n_image_tokens
+    rng = np.random.default_rng(0)
+    prompts = [build_prompt(tok, "image", n_image_tokens=n_img, rng=rng) for _ in range(2)]
+    prompts.append(
+        build_prompt(tok, "image_text", description="a short skirt", n_image_tokens=n_img, rng=rng)
+    )
+    results = model.generate(
+        prompts, max_new_tokens=120, temperature=1.0, seed=0, pixel_values=torch.randn(3, 3, 32, 32)
+    )
+    for r in results:
+        assert [p for p in r.problems if p.structural] == []
+        assert r.ids[-1] == tok.text.eos_token_id

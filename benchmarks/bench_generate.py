@@ -1,0 +1,77 @@
+"""Generation speed of a 256-hidden, 4-layer AIpparel model on these CPUs.
+
+Constrained sampling from an untrained model (the speed does not depend on the
+weights), 300 new tokens at most per garment, which is about the length of a
+GarmentCode pattern. Prints seconds per garment at batch 1 with and without the
+KV cache and garments per second at batch 1 and 16; the last line is one JSON
+object.
+
+    python benchmarks/bench_generate.py [--tokens 300] [--threads 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+import torch
+
+from aipparel.model import build_model, build_prompt
+from aipparel.tokenizer import PatternTokenizer, build_text_tokenizer
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--tokens", type=int, default=300)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--hidden", type=int, default=256)
+    ap.add_argument("--layers", type=int, default=4)
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    torch.manual_seed(0)
+    tok = PatternTokenizer(build_text_tokenizer())
+    model = build_model(tok, hidden=args.hidden, layers=args.layers, heads=4).eval()
+    rng = np.random.default_rng(0)
+    prompts = [
+        build_prompt(tok, "text", description=f"a flared skirt number {k}", rng=rng)
+        for k in range(16)
+    ]
+
+    def run(batch, use_cache=True):
+        t = time.perf_counter()
+        out = model.generate(
+            batch, max_new_tokens=args.tokens, temperature=1.0, seed=1, use_cache=use_cache
+        )
+        dt = time.perf_counter() - t
+        n_tokens = sum(len(r.ids) for r in out)
+        return dt, n_tokens
+
+    run(prompts[:1])  # warm-up
+    b1, n1 = run(prompts[:1])
+    b1_again, _ = run(prompts[1:2])
+    b1 = min(b1, b1_again)
+    nocache, n_nc = run(prompts[:1], use_cache=False)
+    b16, n16 = run(prompts)
+    figures = {
+        "model": f"{args.hidden} hidden / {args.layers} layers",
+        "threads": args.threads,
+        "max_new_tokens": args.tokens,
+        "s_per_garment_batch1_kv_cache": round(b1, 3),
+        "s_per_garment_batch1_no_cache": round(nocache, 3),
+        "garments_per_s_batch1": round(1 / b1, 2),
+        "garments_per_s_batch16": round(16 / b16, 2),
+        "tokens_per_s_batch1": round(n1 / b1, 1),
+        "tokens_per_s_batch16": round(n16 / b16, 1),
+        "tokens_per_garment": round(n16 / 16, 1),
+    }
+    print(f"{figures['model']}, {args.threads} threads, up to {args.tokens} new tokens per garment")
+    print(f"batch 1:  {b1:.2f} s per garment with the KV cache, {nocache:.2f} s without")
+    print(f"batch 1:  {1 / b1:.2f} garments/s ({n1 / b1:.0f} tokens/s)")
+    print(f"batch 16: {16 / b16:.2f} garments/s ({n16 / b16:.0f} tokens/s)")
+    print(json.dumps(figures))
+
+
+if __name__ == "__main__":
+    main()
