@@ -1,8 +1,9 @@
 """``make demo``: the most complete job the project can run on its shipped defaults.
 
 Today: build a flared skirt with a waistband in code, validate it, save its
-GarmentCode specification, and render it flat (SVG + PNG) and placed in 3D
-(front and back PNG). Later stages (generator, model) extend this job.
+GarmentCode specification, render it flat (SVG + PNG) and placed in 3D (front and
+back PNG), and tokenize it as the model reads it, decoding and scoring the round
+trip. Later stages (generator, trained model) extend this job.
 """
 
 from __future__ import annotations
@@ -80,6 +81,28 @@ def flared_skirt(
     return Pattern(panels, stitches, ("wb_front", "wb_back", "skirt_front", "skirt_back"))
 
 
+def _tokenize(pattern: Pattern, path: Path, echo: Callable[[str], None]) -> Path:
+    """Tokenize the pattern as the model reads it, decode it back and score the round trip."""
+    import logging
+    import os
+
+    os.environ.setdefault("TRANSFORMERS_VERBOSITY", "error")
+    logging.getLogger("transformers").setLevel(logging.ERROR)
+    from aipparel.evaluate import compare
+    from aipparel.tokenizer import PatternTokenizer, build_text_tokenizer
+
+    tok = PatternTokenizer(build_text_tokenizer())
+    enc = tok.encode(pattern)
+    decoded = tok.decode(enc.ids, enc.params)
+    m = compare(decoded.pattern, pattern, "name")
+    echo(
+        f"tokenized: {len(enc)} tokens; decoded back with {len(decoded.problems)} problems, "
+        f"panel L2 {m.panel_l2:.2g} cm, stitches {m.stitch_acc:.0%}"
+    )
+    path.write_text(tok.to_text(enc.ids) + "\n", encoding="utf-8")
+    return path
+
+
 def run_demo(out: Path, echo: Callable[[str], None] = print) -> dict[str, Path]:
     from aipparel.pattern.render import render_file
 
@@ -103,6 +126,7 @@ def run_demo(out: Path, echo: Callable[[str], None] = print) -> dict[str, Path]:
     )
     written["front_png"] = render_file(pattern, out / "skirt_front.png", view="front")
     written["back_png"] = render_file(pattern, out / "skirt_back.png", view="back")
+    written["tokens"] = _tokenize(pattern, out / "skirt_tokens.txt", echo)
     for key, path in written.items():
         echo(f"  {key:14s} {path}")
     echo(f"outputs are in {out.resolve()}")
