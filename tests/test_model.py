@@ -161,7 +161,7 @@ def test_forward_backward_on_tiny_llama(task):
     )
 
 
-@pytest.mark.parametrize("task", ["image", "image_text", "text"])
+@pytest.mark.parametrize("task", ["image", "image_text", "text", "occasion", "edit"])
 def test_forward_backward_on_tiny_llava(task):
     tok = _tok(image=True)
     model = _tiny_llava(tok)
