@@ -241,6 +241,8 @@ def test_overfitting_eight_samples_regenerates_them():
         for i, (t, p) in enumerate(zip(tasks, patterns, strict=True))
     ]
     results = model.generate(prompts, max_new_tokens=700)
+    l2 = [compare(r.pattern, gt, "name").panel_l2 for r, gt in zip(results, patterns, strict=True)]
+    print("regenerated panel L2 (cm):", [round(x, 3) for x in l2])
     for ex, res, gt in zip(examples, results, patterns, strict=True):
         want = ex.input_ids[ex.answer_start :]
         assert res.ids.tolist() == want.tolist()
@@ -366,3 +368,15 @@ def test_generation_with_images_on_tiny_llava():
     for r in results:
         assert [p for p in r.problems if p.structural] == []
         assert r.ids[-1] == tok.text.eos_token_id
+
+
+def test_llava_model_saves_and_reloads(tmp_path):
+    tok = _tok(image=True)
+    model = _tiny_llava(tok).eval()
+    path = model.save_pretrained(tmp_path / "llava")
+    loaded = AIpparelModel.from_pretrained(path)
+    assert type(loaded.backbone).__name__ == "LlavaForConditionalGeneration"
+    assert loaded.config.n_image_tokens == model.config.n_image_tokens
+    a, b = model.state_dict(), loaded.state_dict()
+    assert set(a) == set(b) and all(torch.equal(a[k], b[k]) for k in a)
+    assert not any(p.requires_grad for p in loaded.backbone.model.vision_tower.parameters())
