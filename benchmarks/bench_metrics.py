@@ -15,27 +15,15 @@ with the figures.
 
 from __future__ import annotations
 
-import argparse
-import gzip
 import json
-import os
 import random
-import sys
 import time
 from dataclasses import replace
-from pathlib import Path
 
+from _reference import one_core, parser, specification_texts
 from aipparel.evaluate import POLICIES, compare, report
 from aipparel.pattern import Pattern, load_pattern
 from aipparel.pattern.validate import pattern_is_valid
-
-
-def _one_core() -> None:
-    if hasattr(os, "sched_setaffinity"):
-        try:
-            os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
-        except OSError:
-            pass
 
 
 def perturbed(pattern: Pattern, rng: random.Random) -> Pattern:
@@ -62,20 +50,9 @@ def best(fn, repeat: int) -> tuple[float, object]:
 
 
 def main() -> None:
-    default = Path(__file__).resolve().parents[2] / "shared" / "reference"
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--reference", type=Path, default=default)
-    ap.add_argument("--repeat", type=int, default=2, help="best of N passes")
-    args = ap.parse_args()
-    src = args.reference / "garmentcode" / "patterns.jsonl.gz"
-    if not src.exists():
-        print(
-            f"error: {src}: not found (the benchmark needs the shared reference data)",
-            file=sys.stderr,
-        )
-        sys.exit(2)
-    _one_core()
-    gt_texts = [json.dumps(json.loads(line)["specification"]) for line in gzip.open(src, "rt")]
+    args = parser(__doc__, repeat=2).parse_args()
+    gt_texts = specification_texts(args.reference)
+    one_core()
     rng = random.Random(0)
     pred_texts = [json.dumps(perturbed(load_pattern(t), rng).to_spec()) for t in gt_texts]
     n = len(gt_texts)

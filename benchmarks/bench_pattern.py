@@ -9,41 +9,18 @@ JSON object with the figures.
 
 from __future__ import annotations
 
-import argparse
-import gzip
 import json
-import os
-import sys
 import time
-from pathlib import Path
 
+from _reference import one_core, parser, specification_texts
 from aipparel.pattern import load_pattern, validate
 from aipparel.pattern.validate import summarize
 
 
-def _one_core() -> None:
-    if hasattr(os, "sched_setaffinity"):
-        try:
-            os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
-        except OSError:
-            pass
-
-
 def main() -> None:
-    default = Path(__file__).resolve().parents[2] / "shared" / "reference"
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--reference", type=Path, default=default)
-    ap.add_argument("--repeat", type=int, default=3, help="best of N passes")
-    args = ap.parse_args()
-    src = args.reference / "garmentcode" / "patterns.jsonl.gz"
-    if not src.exists():
-        print(
-            f"error: {src}: not found (the benchmark needs the shared reference data)",
-            file=sys.stderr,
-        )
-        sys.exit(2)
-    _one_core()
-    texts = [json.dumps(json.loads(line)["specification"]) for line in gzip.open(src, "rt")]
+    args = parser(__doc__, repeat=3).parse_args()
+    texts = specification_texts(args.reference)
+    one_core()
     n = len(texts)
 
     def load_save() -> float:
