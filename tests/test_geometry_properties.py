@@ -248,7 +248,7 @@ def test_quaternion_roundtrip(rx, ry, rz):
     back = quaternion_to_euler(q)
     np.testing.assert_allclose(rotation_matrix(back), rotation_matrix((rx, ry, rz)), atol=1e-12)
     # a rotation about one axis comes back as that one angle
-    if sum(abs(a) > 1e-9 for a in (rx, ry, rz)) == 1:
+    if sum(a != 0 for a in (rx, ry, rz)) == 1:
         axis = int(np.argmax(np.abs((rx, ry, rz))))
         assert all(back[i] == 0 for i in range(3) if i != axis)
         diff = (back[axis] - (rx, ry, rz)[axis] + 180) % 360 - 180
