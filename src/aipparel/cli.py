@@ -183,13 +183,11 @@ def tokenize(
                 _fail(f"{pid}: {err}")
             typer.echo(f"{_one_field(pid)}\t{len(enc)}\t{_one_field(tok.to_text(enc.ids))}")
         return
-    from rich.progress import Progress
-
     from aipparel.tokenizer.report import SCHEMES, token_lengths
 
-    with Progress(transient=True, console=_stderr_console()) as progress:
-        task = progress.add_task("tokenizing", total=len(patterns))
-        result = token_lengths((p for _, p in patterns), factory, lambda: progress.advance(task))
+    with _ProgressBar("tokenizing") as bar:
+        bar.start(len(patterns))
+        result = token_lengths((p for _, p in patterns), factory, bar.advance)
     if as_json:
         typer.echo(json.dumps(result))
         return
@@ -217,6 +215,32 @@ def _quiet_transformers() -> None:
 
     os.environ.setdefault("TRANSFORMERS_VERBOSITY", "error")
     logging.getLogger("transformers").setLevel(logging.ERROR)
+
+
+class _ProgressBar:
+    """A transient progress bar on stderr: ``start(total)``, then ``advance()``."""
+
+    def __init__(self, what: str):
+        from rich.progress import Progress
+
+        self.what = what
+        self.progress = Progress(transient=True, console=_stderr_console())
+        self.task = None
+
+    def __enter__(self):
+        self.progress.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.progress.stop()
+        return False
+
+    def start(self, total: int) -> None:
+        self.task = self.progress.add_task(self.what, total=total)
+
+    def advance(self) -> None:
+        if self.task is not None:
+            self.progress.advance(self.task)
 
 
 def _stderr_console():
@@ -262,7 +286,8 @@ def evaluate(
     if out is not None and out.suffix.lower() != ".json":
         _fail(f"{out}: the report is JSON; give a .json file")
     try:
-        report = evaluate_sources(pred, gt, match)
+        with _ProgressBar("evaluating") as bar:
+            report = evaluate_sources(pred, gt, match, progress=bar)
     except SpecError as err:
         _fail(str(err))
     if out is not None:

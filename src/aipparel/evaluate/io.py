@@ -112,9 +112,12 @@ def read_source(path: str | os.PathLike, *, strict: bool) -> dict[str, Record]:
     return out
 
 
-def evaluate_sources(pred: str | os.PathLike, gt: str | os.PathLike, match: str = "name") -> dict:
+def evaluate_sources(
+    pred: str | os.PathLike, gt: str | os.PathLike, match: str = "name", progress=None
+) -> dict:
     """The report of predictions against ground truth (see :func:`read_source`).
 
+    ``progress`` (optional) gets ``start(total)`` and one ``advance()`` per sample.
     Every ground-truth id is a sample; one without a prediction is scored as a
     ``missing`` failure, an unreadable prediction as ``undecodable``. Predictions
     with ids not in the ground truth are counted (``extra_predictions``).
@@ -124,7 +127,11 @@ def evaluate_sources(pred: str | os.PathLike, gt: str | os.PathLike, match: str 
         raise SpecError("", "no ground-truth patterns", str(gt))
     preds = read_source(pred, strict=False)
     samples = []
+    if progress is not None:
+        progress.start(len(truth))
     for rid, g in truth.items():
+        if progress is not None:
+            progress.advance()
         p = preds.get(rid)
         meta = dict(
             id=rid,
