@@ -380,3 +380,49 @@ def test_llava_model_saves_and_reloads(tmp_path):
     a, b = model.state_dict(), loaded.state_dict()
     assert set(a) == set(b) and all(torch.equal(a[k], b[k]) for k in a)
     assert not any(p.requires_grad for p in loaded.backbone.model.vision_tower.parameters())
+
+
+def _llama_with_efficientnet(tok, image_size=64, pool=1):
+    from aipparel.model.model import small_llama
+
+    config = AIpparelConfig(
+        hidden_size=32,
+        image_token="<image>",
+        image_encoder="efficientnet-lite0",
+        image_size=image_size,
+        image_pool=pool,
+    )
+    return AIpparelModel(small_llama(tok, hidden=32, layers=2, heads=2), tok, config)
+
+
+@pytest.mark.parametrize("task", ["image", "image_text"])
+def test_frozen_pypi_image_encoder_on_a_llama(task):
+    tok = _tok(image=True)
+    model = _llama_with_efficientnet(tok)
+    assert model.config.n_image_tokens == 4  # (64 / 32)^2
+    assert not any(p.requires_grad for p in model.vision.parameters())
+    _, batch = _batch(tok, [task] * 2, _variants()[:2], n_image_tokens=model.config.n_image_tokens)
+    pixels = torch.rand(2, 3, 64, 64) * 2 - 1
+    out = model(**batch, pixel_values=pixels)
+    out["loss"].backward()
+    assert (
+        model.projector[0].weight.grad is not None
+        and model.projector[0].weight.grad.abs().sum() > 0
+    )
+    # the image matters: other pixels, other loss
+    other = model(**batch, pixel_values=-pixels)["parts"]["ce"]
+    assert other != pytest.approx(out["parts"]["ce"], rel=1e-7)
+
+
+def test_frozen_pypi_image_encoder_saves_generates_and_reloads(tmp_path):
+    tok = _tok(image=True)
+    model = _llama_with_efficientnet(tok).eval()
+    prompt = build_prompt(tok, "image", n_image_tokens=model.config.n_image_tokens)
+    pixels = torch.rand(1, 3, 64, 64) * 2 - 1
+    (a,) = model.generate([prompt], max_new_tokens=80, pixel_values=pixels)
+    assert [p for p in a.problems if p.structural] == []
+    loaded = AIpparelModel.from_pretrained(model.save_pretrained(tmp_path / "m"))
+    sa, sb = model.state_dict(), loaded.state_dict()
+    assert set(sa) == set(sb) and all(torch.equal(sa[k], sb[k]) for k in sa)
+    (b,) = loaded.generate([prompt], max_new_tokens=80, pixel_values=pixels)
+    assert a.ids.tolist() == b.ids.tolist()

@@ -53,6 +53,9 @@ class AIpparelConfig:
     backbone_class: str = "AutoModelForCausalLM"
     image_token: str | None = None
     n_image_tokens: int = 0
+    image_encoder: str | None = None  # "efficientnet-lite0" for a backbone without vision
+    image_size: int = 256
+    image_pool: int = 2
     stitch_seed: int = 0
     extra: dict = field(default_factory=dict)
 
@@ -134,6 +137,20 @@ class AIpparelModel(nn.Module):
             if self.config.image_token
             else None
         )
+        self.vision = None
+        self.projector = None
+        if self.config.image_encoder is not None and not self.is_llava:
+            from aipparel.model.vision import FrozenEfficientNet, image_token_count, projector
+
+            if self.config.image_encoder != "efficientnet-lite0":
+                raise ValueError(
+                    f"unknown image encoder {self.config.image_encoder!r} (efficientnet-lite0)"
+                )
+            self.vision = FrozenEfficientNet(self.config.image_pool)
+            self.projector = projector(d)
+            self.config.n_image_tokens = image_token_count(
+                self.config.image_size, self.config.image_pool
+            )
         if self.config.freeze_vision:
             self.freeze_vision()
 
@@ -151,7 +168,14 @@ class AIpparelModel(nn.Module):
                     p.requires_grad_(False)
 
     def image_features(self, pixel_values: torch.Tensor) -> torch.Tensor:
-        """(B, N, D) projected image features (LLaVA's tower + projector)."""
+        """(B, N, D) projected image features (LLaVA's tower + projector, or the
+        frozen PyPI encoder + this model's projector)."""
+        if self.vision is not None:
+            return self.projector(self.vision(pixel_values).to(self.projector[0].weight.dtype))
+        if not self.is_llava:
+            raise ValueError(
+                "this model has no image encoder (use a LLaVA backbone or image_encoder=...)"
+            )
         cfg = self.backbone.config
         feats = self.backbone.get_image_features(
             pixel_values=pixel_values,
@@ -299,9 +323,15 @@ class AIpparelModel(nn.Module):
         )
 
     # ------------------------------------------------------------------ save / load
+    def _own_parts(self) -> tuple[str, ...]:
+        """The modules this class adds to the backbone and saves itself (the frozen
+        PyPI encoder is not among them: it comes with its package)."""
+        parts = ("edge_head", "move_head", "edge_embed", "move_embed")
+        return parts + (("projector",) if self.projector is not None else ())
+
     def heads_state(self) -> dict[str, torch.Tensor]:
         out = {}
-        for name in ("edge_head", "move_head", "edge_embed", "move_embed"):
+        for name in self._own_parts():
             for k, v in getattr(self, name).state_dict().items():
                 out[f"{name}.{k}"] = v.detach().contiguous()
         return out
@@ -344,7 +374,7 @@ class AIpparelModel(nn.Module):
         )
         model = cls(backbone, tok, cfg, init_new_tokens=False)
         state = load_file(str(path / HEADS_NAME))
-        for name in ("edge_head", "move_head", "edge_embed", "move_embed"):
+        for name in model._own_parts():
             part = {k[len(name) + 1 :]: v for k, v in state.items() if k.startswith(name + ".")}
             getattr(model, name).load_state_dict(part)
         model.eval()
