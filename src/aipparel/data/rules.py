@@ -1,0 +1,525 @@
+"""Rules from GarmentCode design parameters to a title and keywords (GCD-MM step 1).
+
+As in the paper's supplementary "Details on GCD-MM": categorical parameters give
+labels (``meta.bottom: GodetSkirt`` -> "godet skirt"), continuous ones go through
+the thresholds below, and dependent parameters are read only when the parameter
+that enables them is set (insert count only for a godet skirt, sleeve words only
+when there are sleeves, no neckline or collar when the top is strapless).
+
+Each keyword is a ``Trait``: the part it belongs to, the keyword and synonymous
+noun phrases that ``aipparel.data.captions`` uses to write the description.
+
+Lengths are fractions of body measurements, read from GarmentCode's programs
+(``assets/garment_programs``): every skirt length is a fraction of the leg
+length *below the hip line* (Skirt2: ``skirt.length``; SkirtCircle,
+AsymmSkirtCircle, SkirtManyPanels: ``flare-skirt.length``; PencilSkirt:
+``pencil-skirt.length``; GodetSkirt: the length of its base skirt; SkirtLevels:
+``levels-skirt.length``), trousers use ``pants.length`` of the leg length,
+sleeves ``sleeve.length`` of the arm length, and the loose ``Shirt`` uses
+``shirt.length`` of the shoulder-to-waist distance (a ``FittedShirt`` always ends
+at the waist and ignores ``shirt.length``, ``width`` and ``flare``). Strapless
+tops exist only for ``FittedShirt``; ``armhole_shape`` matters only without
+sleeves; an asymmetric top (``left.enable_asym``) has no collar component.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from aipparel.garments import DesignError, DesignSpace
+
+# --- thresholds: (upper bound, word); a value below the bound gets the word ---
+
+SKIRT_LENGTHS: tuple[tuple[float, str], ...] = (
+    (0.05, "micro-mini"),
+    (0.30, "mini"),
+    (0.55, "knee-length"),
+    (0.75, "midi"),
+    (0.90, "maxi"),
+    (float("inf"), "floor-length"),
+)
+"""Skirt length, fraction of the leg length below the hip line."""
+
+PANTS_LENGTHS: tuple[tuple[float, str], ...] = (
+    (0.30, "short"),
+    (0.55, "knee-length"),
+    (0.80, "cropped"),
+    (float("inf"), "full-length"),
+)
+"""``pants.length``, fraction of the leg length."""
+
+SLEEVE_LENGTHS: tuple[tuple[float, str], ...] = (
+    (0.20, "cap"),
+    (0.40, "short"),
+    (0.60, "elbow-length"),
+    (0.85, "three-quarter"),
+    (float("inf"), "long"),
+)
+"""``sleeve.length``, fraction of the arm length."""
+
+SHIRT_LENGTHS: tuple[tuple[float, str], ...] = (
+    (0.95, "cropped"),
+    (1.30, "waist-length"),
+    (1.70, "hip-length"),
+    (2.30, "tunic-length"),
+    (float("inf"), "dress-length"),
+)
+"""``shirt.length`` of a loose Shirt, multiple of the shoulder-to-waist distance."""
+
+DEEP_NECK = 1.0  # collar.fc_depth / bc_depth (x bust line) above this: deep / low back
+WIDE_NECK = 0.6  # collar.width above this: wide neckline; below 0: narrow
+LOOSE_SHIRT = 1.2  # shirt.width (x bust) above this: loose fit
+SHIRT_FLARE = (0.9, 1.25)  # shirt.flare below / above: tapered / flared hem
+SLEEVE_END = (0.6, 1.5)  # sleeve.end_width below / above: tapered / bell sleeves
+PUFF_RUFFLE = 1.4  # sleeve.connect_ruffle above this: gathered sleeve cap
+SUNS = (0.4, 0.8, 1.3)  # flare-skirt.suns: slight / flared / full / very full
+A_LINE_FLARE = 8  # skirt.flare (Skirt2, int) at or above this: A-line
+GATHER_RUFFLE = 1.3  # skirt.ruffle / levels-skirt.level_ruffle above this: gathered
+PENCIL_FLARE = (0.9, 1.2)  # pencil-skirt.flare below / above: tapered / flared hem
+SLIT = 0.15  # pencil-skirt slits and Skirt2 bottom_cut above this count
+LOW_RISE = 0.75  # *.rise below this: low-rise (ignored under a fitted top)
+WIDE_LEG = 1.25  # pants.width above this: wide-leg
+PANTS_FLARE = (0.8, 1.1)  # pants.flare below / above: tapered / flared legs
+WIDE_BAND = (0.2, 0.5)  # waistband.width below / above: narrow / wide
+WIDE_GODET = 30  # godet-skirt.insert_w (cm) above this: wide godets
+HIGH_LOW = 0.5  # flare-skirt.asymm.front_length below this: high-low hem
+
+
+@dataclass(frozen=True)
+class Trait:
+    """One keyword, the part it belongs to and the phrases that can say it.
+
+    ``part`` is one of ``top``, ``neck``, ``sleeve``, ``waist``, ``bottom``; a
+    ``head`` trait names the part itself ("a midi circle skirt") and opens its
+    sentence. ``phrases`` are noun phrases, synonyms of each other.
+    """
+
+    part: str
+    keyword: str
+    phrases: tuple[str, ...]
+    head: bool = False
+
+
+def band(value: float, table: tuple[tuple[float, str], ...]) -> str:
+    """The word of the first band whose upper bound exceeds ``value``."""
+    for bound, word in table:
+        if value < bound:
+            return word
+    return table[-1][1]
+
+
+def with_article(phrase: str) -> str:
+    """``a`` or ``an`` before a singular noun phrase ("an A-line", "a one-shoulder")."""
+    vowel = phrase[:1].lower() in "aeiou" and not phrase.lower().startswith(("one", "uni", "eu"))
+    return ("an " if vowel else "a ") + phrase
+
+
+# --- rules: design values -> traits -----------------------------------------
+
+_NECKLINES = {
+    "CircleNeckHalf": ("round neckline", ("round neckline", "rounded neckline")),
+    "CurvyNeckHalf": ("curvy neckline", ("curvy neckline", "wavy curved neckline")),
+    "VNeckHalf": ("V-neckline", ("V-neckline", "V-shaped neckline")),
+    "SquareNeckHalf": ("square neckline", ("square neckline", "squared neckline")),
+    "TrapezoidNeckHalf": ("trapezoid neckline", ("trapezoid neckline", "trapezoid-shaped neck")),
+    "CircleArcNeckHalf": ("scoop neckline", ("scoop neckline", "arched scoop neck")),
+    "Bezier2NeckHalf": (
+        "sweetheart-curve neckline",
+        ("sweetheart-curve neckline", "soft S-curve neckline"),
+    ),
+}
+_BACKS = {
+    "CircleNeckHalf": ("round back", ("round back neckline", "rounded back")),
+    "CurvyNeckHalf": ("curvy back", ("curvy back neckline", "wavy back")),
+    "VNeckHalf": ("V-back", ("V-back", "V-shaped back")),
+    "SquareNeckHalf": ("square back", ("square back", "squared back neckline")),
+    "TrapezoidNeckHalf": ("trapezoid back", ("trapezoid back", "trapezoid back neckline")),
+    "CircleArcNeckHalf": ("scoop back", ("scoop back", "arched back neckline")),
+    "Bezier2NeckHalf": ("curved back", ("S-curved back", "curved back neckline")),
+}
+_ARMHOLES = {
+    "ArmholeSquare": ("square armholes", ("square armholes", "squared-off armholes")),
+    "ArmholeAngle": ("angled armholes", ("angled armholes", "slanted armholes")),
+    "ArmholeCurve": ("curved armholes", ("curved armholes", "rounded armholes")),
+}
+_CUFFS = {
+    "CuffBand": ("band cuffs", ("band cuffs", "straight cuff bands")),
+    "CuffSkirt": ("flared cuffs", ("flared cuffs", "frilled cuffs")),
+    "CuffBandSkirt": ("banded flared cuffs", ("banded flared cuffs", "cuff bands with a frill")),
+}
+_SKIRT_NOUNS = {
+    "SkirtCircle": ("circle skirt", ("circle skirt", "circular skirt")),
+    "AsymmSkirtCircle": (
+        "asymmetric circle skirt",
+        ("asymmetric circle skirt", "uneven circle skirt"),
+    ),
+    "GodetSkirt": ("godet skirt", ("godet skirt", "skirt with godet inserts")),
+    "Skirt2": ("two-panel skirt", ("two-panel skirt", "front-and-back panel skirt")),
+    "SkirtManyPanels": ("paneled skirt", ("paneled skirt", "gored skirt")),
+    "PencilSkirt": ("pencil skirt", ("pencil skirt", "fitted pencil skirt")),
+    "SkirtLevels": ("tiered skirt", ("tiered skirt", "layered tier skirt")),
+}
+_SLEEVE_TITLES = {
+    "cap": "cap-sleeve",
+    "short": "short-sleeve",
+    "elbow-length": "elbow-sleeve",
+    "three-quarter": "three-quarter-sleeve",
+    "long": "long-sleeve",
+}
+_LENGTH_SYNONYMS = {
+    "micro-mini": ("micro-mini", "very short"),
+    "mini": ("mini", "short"),
+    "knee-length": ("knee-length", "knee-grazing"),
+    "midi": ("midi", "mid-calf"),
+    "maxi": ("maxi", "ankle-grazing"),
+    "floor-length": ("floor-length", "floor-sweeping"),
+}
+
+
+def _t(part: str, keyword: str, *phrases: str, head: bool = False) -> Trait:
+    return Trait(part, keyword, tuple(phrases) or (keyword,), head)
+
+
+def _bottom_length(v: dict, bottom: str) -> float:
+    if bottom == "Skirt2":
+        return v["skirt"]["length"]
+    if bottom == "PencilSkirt":
+        return v["pencil-skirt"]["length"]
+    if bottom == "GodetSkirt":
+        return _bottom_length(v, v["godet-skirt"]["base"])
+    if bottom == "SkirtLevels":
+        return v["levels-skirt"]["length"]
+    return v["flare-skirt"]["length"]
+
+
+def _bottom_rise(v: dict, bottom: str) -> float:
+    group = {
+        "Skirt2": "skirt",
+        "PencilSkirt": "pencil-skirt",
+        "SkirtLevels": "levels-skirt",
+        "Pants": "pants",
+    }.get(bottom, "flare-skirt")
+    if bottom == "GodetSkirt":
+        return _bottom_rise(v, v["godet-skirt"]["base"])
+    return v[group]["rise"]
+
+
+def _top_traits(v: dict) -> tuple[list[Trait], dict]:
+    """Bodice, neckline and sleeve traits, and the facts the title needs."""
+    upper = v["meta"]["upper"]
+    fitted = upper == "FittedShirt"
+    asym = v["left"]["enable_asym"]
+    right_off = fitted and v["shirt"]["strapless"]
+    left_off = fitted and (v["left"]["shirt"]["strapless"] if asym else v["shirt"]["strapless"])
+    traits: list[Trait] = []
+    facts: dict[str, Any] = {"fitted": fitted, "sleeves": None}
+    if fitted:
+        traits.append(
+            _t("top", "fitted bodice", "fitted bodice", "close-fitting darted bodice", head=True)
+        )
+    else:
+        length = band(v["shirt"]["length"], SHIRT_LENGTHS)
+        facts["shirt_length"] = length
+        traits.append(
+            _t("top", f"{length} shirt", f"{length} shirt", f"{length} loose top", head=True)
+        )
+        if v["shirt"]["width"] > LOOSE_SHIRT:
+            traits.append(_t("top", "loose fit", "loose, roomy fit", "relaxed wide cut"))
+        if v["shirt"]["flare"] < SHIRT_FLARE[0]:
+            traits.append(_t("top", "tapered top hem", "inward-tapered hem", "narrowed hem"))
+        elif v["shirt"]["flare"] > SHIRT_FLARE[1]:
+            traits.append(_t("top", "flared top hem", "outward-flared hem", "swinging flared hem"))
+    if right_off and left_off:
+        traits.append(
+            _t("top", "strapless", "strapless neckline", "bare-shouldered strapless top edge")
+        )
+        facts["strapless"] = True
+        return traits, facts
+    facts["strapless"] = False
+    if right_off != left_off:
+        traits.append(_t("top", "one-shoulder", "one-shoulder cut", "single-shoulder strap side"))
+    elif asym:
+        traits.append(
+            _t("top", "asymmetric bodice", "asymmetric left and right halves", "mismatched sides")
+        )
+    # The side that has shoulders decides sleeves and neckline.
+    side = v["left"] if (asym and right_off) else v
+    traits += _neck_traits(side, v, collar_allowed=not asym)
+    sleeve_traits, facts["sleeves"] = _sleeve_traits(side["sleeve"])
+    traits += sleeve_traits
+    if (
+        asym
+        and not (right_off or left_off)
+        and v["sleeve"]["sleeveless"] != v["left"]["sleeve"]["sleeveless"]
+    ):
+        traits.append(_t("sleeve", "single sleeve", "sleeve on one side only", "one sleeved arm"))
+    return traits, facts
+
+
+def _neck_traits(side: dict, v: dict, collar_allowed: bool) -> list[Trait]:
+    collar = side["collar"]
+    traits: list[Trait] = []
+    style = v["collar"]["component"]["style"] if collar_allowed else None
+    deep = v["collar"]["fc_depth"] > DEEP_NECK
+    keyword, phrases = _NECKLINES[collar["f_collar"]]
+    if deep:
+        keyword, phrases = f"deep {keyword}", tuple(f"deep {p}" for p in phrases)
+    traits.append(_t("neck", keyword, *phrases))
+    if collar["b_collar"] != collar["f_collar"] or v["collar"]["bc_depth"] > DEEP_NECK:
+        keyword, phrases = _BACKS[collar["b_collar"]]
+        if v["collar"]["bc_depth"] > DEEP_NECK:
+            keyword, phrases = f"low {keyword}", tuple(f"low {p}" for p in phrases)
+        traits.append(_t("neck", keyword, *phrases))
+    if collar["width"] > WIDE_NECK:
+        traits.append(_t("neck", "wide neck opening", "wide neck opening", "broad neck opening"))
+    elif collar["width"] < 0:
+        traits.append(
+            _t("neck", "narrow neck opening", "narrow neck opening", "small neck opening")
+        )
+    comp = v["collar"]["component"]
+    if style == "Turtle":
+        traits.append(_t("neck", "turtleneck", "turtleneck collar", "tall turtle collar"))
+    elif style == "SimpleLapel":
+        if comp["lapel_standing"]:
+            traits.append(
+                _t("neck", "standing lapel collar", "standing lapel collar", "upright lapels")
+            )
+        else:
+            traits.append(_t("neck", "lapel collar", "lapel collar", "folded-down lapels"))
+    elif style == "Hood2Panels":
+        traits.append(_t("neck", "hood", "two-panel hood", "attached hood"))
+    return traits
+
+
+def _sleeve_traits(s: dict) -> tuple[list[Trait], str | None]:
+    if s["sleeveless"]:
+        keyword, phrases = _ARMHOLES[s["armhole_shape"]]
+        return [
+            _t("sleeve", "sleeveless", "sleeveless cut", "no sleeves"),
+            _t("sleeve", keyword, *phrases),
+        ], None
+    length = band(s["length"], SLEEVE_LENGTHS)
+    noun = "cap sleeves" if length == "cap" else f"{length} sleeves"
+    traits = [_t("sleeve", noun, noun, noun.replace("sleeves", "set-in sleeves"))]
+    if s["end_width"] < SLEEVE_END[0]:
+        traits.append(
+            _t("sleeve", "tapered sleeves", "sleeves narrowing to the wrist", "tapered sleeve ends")
+        )
+    elif s["end_width"] > SLEEVE_END[1]:
+        traits.append(
+            _t("sleeve", "bell sleeves", "bell-shaped sleeve ends", "wide bell sleeve openings")
+        )
+    if s["connect_ruffle"] > PUFF_RUFFLE:
+        traits.append(
+            _t("sleeve", "gathered sleeve caps", "gathered sleeve caps", "puffed sleeve heads")
+        )
+    if s["standing_shoulder"]:
+        traits.append(
+            _t("sleeve", "standing shoulders", "standing shoulders", "raised structured shoulders")
+        )
+    if s["cuff"]["type"]:
+        keyword, phrases = _CUFFS[s["cuff"]["type"]]
+        traits.append(_t("sleeve", keyword, *phrases))
+    return traits, length
+
+
+def _skirt_traits(v: dict, bottom: str) -> tuple[list[Trait], str]:
+    length = band(_bottom_length(v, bottom), SKIRT_LENGTHS)
+    noun_kw, nouns = _SKIRT_NOUNS[bottom]
+    if bottom == "GodetSkirt" and v["godet-skirt"]["base"] == "PencilSkirt":
+        noun_kw, nouns = (
+            "pencil godet skirt",
+            ("pencil godet skirt", "pencil skirt with godet inserts"),
+        )
+    heads = tuple(f"{word} {n}" for word in _LENGTH_SYNONYMS[length] for n in nouns)
+    traits = [
+        _t("bottom", noun_kw, *heads, head=True),
+        _t("bottom", length, f"{length} hemline", f"{length} hem"),
+    ]
+    fs = v["flare-skirt"]
+    if bottom in ("SkirtCircle", "AsymmSkirtCircle", "SkirtManyPanels"):
+        i = sum(fs["suns"] >= t for t in SUNS)
+        word, adjective = (
+            ("slight flare", "slightly flared"),
+            ("flared", "flared"),
+            ("full flare", "full, flowing"),
+            ("very full flare", "very full"),
+        )[i]
+        traits.append(_t("bottom", word, f"{adjective} silhouette", f"{adjective} sweep"))
+        if fs["cut"]["add"]:
+            traits.append(_t("bottom", "hem cut-out", "cut-out at the hem", "notched hem opening"))
+    if bottom == "AsymmSkirtCircle":
+        if fs["asymm"]["front_length"] < HIGH_LOW:
+            traits.append(
+                _t(
+                    "bottom",
+                    "high-low hem",
+                    "high-low hem, shorter in front",
+                    "hem rising at the front",
+                )
+            )
+        else:
+            traits.append(
+                _t(
+                    "bottom",
+                    "slightly uneven hem",
+                    "slightly uneven hem",
+                    "gently asymmetric hemline",
+                )
+            )
+    if bottom == "SkirtManyPanels":
+        n = fs["skirt-many-panels"]["n_panels"]
+        traits.append(_t("bottom", f"{n} panels", f"{n} vertical panels", f"{n} gores"))
+        if fs["skirt-many-panels"]["panel_curve"] != 0:
+            traits.append(
+                _t("bottom", "curved panel seams", "curved panel seams", "curving gore seams")
+            )
+    base = v["godet-skirt"]["base"] if bottom == "GodetSkirt" else bottom
+    if bottom == "SkirtLevels":
+        base = v["levels-skirt"]["base"]
+    if base == "Skirt2" and bottom != "SkirtLevels":
+        sk = v["skirt"]
+        if sk["flare"] >= A_LINE_FLARE:
+            traits.append(_t("bottom", "A-line", "A-line shape", "widening A-line cut"))
+        if sk["ruffle"] > GATHER_RUFFLE:  # Skirt2 always gathers its top by skirt.ruffle
+            traits.append(_t("bottom", "gathered waist", "gathered waist", "waist gathers"))
+        if sk["bottom_cut"] > SLIT and bottom == "Skirt2":
+            traits.append(_t("bottom", "side hem cuts", "cut-away side hem", "side hem cuts"))
+    if base == "PencilSkirt" and bottom != "SkirtLevels":
+        ps = v["pencil-skirt"]
+        if ps["flare"] < PENCIL_FLARE[0]:
+            traits.append(
+                _t("bottom", "tapered skirt hem", "hem tapering inward", "narrow tapered hem")
+            )
+        elif ps["flare"] > PENCIL_FLARE[1]:
+            traits.append(
+                _t("bottom", "flared skirt hem", "hem flaring outward", "slightly flared hem")
+            )
+        if bottom == "PencilSkirt":
+            for side in ("front", "back", "left", "right"):
+                if ps[f"{side}_slit"] > SLIT:
+                    traits.append(
+                        _t("bottom", f"{side} slit", f"{side} slit", f"slit at the {side}")
+                    )
+    if bottom == "GodetSkirt":
+        g = v["godet-skirt"]
+        n = g["num_inserts"]
+        traits.append(_t("bottom", f"{n} godets", f"{n} godet inserts", f"{n} triangular godets"))
+        if g["insert_w"] > WIDE_GODET:
+            traits.append(_t("bottom", "wide godets", "wide godet wedges", "broad godets"))
+    if bottom == "SkirtLevels":
+        lv = v["levels-skirt"]
+        tiers = lv["num_levels"] + 1
+        traits.append(_t("bottom", f"{tiers} tiers", f"{tiers} tiers", f"{tiers} stacked levels"))
+        if lv["level_ruffle"] > GATHER_RUFFLE:
+            traits.append(_t("bottom", "ruffled tiers", "ruffled tier seams", "gathered tiers"))
+    return traits, length
+
+
+def _pants_traits(v: dict) -> tuple[list[Trait], str]:
+    p = v["pants"]
+    length = band(p["length"], PANTS_LENGTHS)
+    noun = "shorts" if length in ("short", "knee-length") else "trousers"
+    kw = {"short": "shorts", "knee-length": "knee-length shorts"}.get(length, f"{length} trousers")
+    syn = {"short": "short shorts", "knee-length": "bermuda shorts"}.get(length, f"{length} pants")
+    traits = [_t("bottom", kw, kw, syn, head=True)]
+    if p["width"] > WIDE_LEG:
+        traits.append(_t("bottom", "wide legs", "wide legs", "roomy wide-leg cut"))
+    if p["flare"] < PANTS_FLARE[0]:
+        traits.append(_t("bottom", "tapered legs", "legs tapering to the hem", "tapered legs"))
+    elif p["flare"] > PANTS_FLARE[1]:
+        traits.append(_t("bottom", "flared legs", "flared legs", "bell-bottom flare"))
+    if p["cuff"]["type"]:
+        keyword, phrases = _CUFFS[p["cuff"]["type"]]
+        traits.append(
+            _t(
+                "bottom",
+                keyword.replace("cuffs", "leg cuffs"),
+                *(x + " on the legs" for x in phrases),
+            )
+        )
+    return traits, noun
+
+
+def traits(design: dict, space: DesignSpace | None = None) -> tuple[str, list[Trait], dict]:
+    """Title, traits and facts of a design (any form ``space.to_values`` reads).
+
+    Raises ``DesignError`` for a faulty design or one with no parts at all.
+    """
+    v = (space or _default_space()).to_values(design)
+    upper, bottom, wb = v["meta"]["upper"], v["meta"]["bottom"], v["meta"]["wb"]
+    if not (upper or bottom or wb):
+        raise DesignError("meta", "empty garment: upper, bottom and wb are all null")
+    out: list[Trait] = []
+    facts: dict[str, Any] = {"upper": upper, "bottom": bottom, "strapless": False, "sleeves": None}
+    if upper:
+        top, top_facts = _top_traits(v)
+        out += top
+        facts.update(top_facts)
+    if wb:
+        width = v["waistband"]["width"]
+        size = "wide " if width > WIDE_BAND[1] else "narrow " if width < WIDE_BAND[0] else ""
+        kind = "fitted" if wb == "FittedWB" else "straight"
+        kw = f"{size}{kind} waistband"
+        out.append(_t("waist", kw, kw, f"{size}{kind} waist band", head=True))
+    if bottom == "Pants":
+        bt, facts["bottom_length"] = _pants_traits(v)
+        out += bt
+    elif bottom:
+        bt, facts["bottom_length"] = _skirt_traits(v, bottom)
+        out += bt
+    if bottom and not (upper == "FittedShirt") and _bottom_rise(v, bottom) < LOW_RISE:
+        out.append(_t("bottom", "low rise", "low-rise waistline", "low-slung waist"))
+    facts["keywords"] = {t.keyword for t in out}
+    return _title(v, facts, out), out, facts
+
+
+def _title(v: dict, facts: dict, out: list[Trait]) -> str:
+    upper, bottom = facts["upper"], facts["bottom"]
+    lead = ""
+    if upper:
+        if facts["strapless"]:
+            lead = "strapless "
+        elif facts["sleeves"] is None:
+            lead = "sleeveless "
+        else:
+            lead = _SLEEVE_TITLES[facts["sleeves"]] + " "
+        if "one-shoulder" in facts["keywords"]:
+            lead = "one-shoulder " + ("" if facts["sleeves"] is None else lead)
+        if "single sleeve" in facts["keywords"]:
+            lead = "one-sleeve "
+        if "hood" in facts["keywords"]:
+            lead += "hooded "
+    fit = "fitted" if facts.get("fitted") else "loose"
+    heads = {t.part: t.keyword for t in out if t.head}
+    if upper and bottom == "Pants":
+        return f"{lead}{fit} jumpsuit with {heads['bottom']}"
+    if upper and bottom:
+        return f"{lead}{fit} dress with {with_article(_skirt_phrase(v, bottom, heads))}"
+    if upper:
+        length = facts.get("shirt_length")
+        noun = {"cropped": "crop top", "tunic-length": "tunic", "dress-length": "shirt dress"}.get(
+            length, "fitted top" if facts.get("fitted") else "shirt"
+        )
+        return f"{lead}{noun}"
+    if bottom == "Pants":
+        return heads["bottom"]
+    if bottom:
+        return _skirt_phrase(v, bottom, heads)
+    return heads["waist"]  # a lone waistband (GarmentCode rejects these as empty)
+
+
+def _skirt_phrase(v: dict, bottom: str, heads: dict[str, str]) -> str:
+    """The length word and the skirt's head keyword, as in "midi circle skirt"."""
+    return f"{band(_bottom_length(v, bottom), SKIRT_LENGTHS)} {heads['bottom']}"
+
+
+_SPACE: DesignSpace | None = None
+
+
+def _default_space() -> DesignSpace:
+    global _SPACE
+    if _SPACE is None:
+        _SPACE = DesignSpace.default()
+    return _SPACE
