@@ -1,5 +1,7 @@
-"""Garments: GarmentCode's design parameter space and random designs from it."""
+"""Garments: GarmentCode's design parameter space, random designs, bodies and the builder."""
 
+from aipparel.garments.body import MEAN_ALL, BodyError, default_body, load_body, make_body
+from aipparel.garments.builder import GarmentError, build
 from aipparel.garments.design import (
     PARAM_TYPES,
     DesignError,
@@ -11,6 +13,13 @@ from aipparel.garments.design import (
 from aipparel.garments.sampling import DEFAULT_EXCLUSION, draw, sample, sample_many
 
 __all__ = [
+    "MEAN_ALL",
+    "BodyError",
+    "GarmentError",
+    "build",
+    "default_body",
+    "load_body",
+    "make_body",
     "DEFAULT_EXCLUSION",
     "PARAM_TYPES",
     "DesignError",
