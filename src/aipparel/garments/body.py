@@ -1,0 +1,124 @@
+"""Body measurements for the garment builder (GarmentCode's body schema).
+
+A body is a mapping of named measurements in cm (``arm_pose_angle`` in degrees),
+the keys of GarmentCode's body YAML files (``body: {waist: ..., hips: ...}``).
+:data:`MEAN_ALL` holds the values of GarmentCode's default body, ``mean_all``
+(``assets/bodies/mean_all.yaml`` at commit d449629): these are measurement facts
+of that body, typed in here; ``tests/test_builder.py`` checks them against the
+reference copy when it is present.
+
+Derived quantities (GarmentCode's ``BodyParameters.eval_dependencies`` defines
+the same facts) are computed by :func:`derived`:
+
+- ``_waist_level = height - head_l - waist_line``: the height of the waist above
+  the floor (the y of the waist in a pattern's 3D frame);
+- ``_leg_length = _waist_level - hips_line``: from the hip line to the floor.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from types import MappingProxyType
+
+import yaml
+
+#: GarmentCode's default body ``mean_all``: cm, and degrees for ``arm_pose_angle``
+MEAN_ALL: Mapping[str, float] = MappingProxyType(
+    {
+        "arm_length": 53.9697,
+        "arm_pose_angle": 45.483,
+        "armscye_depth": 12.8679,
+        "back_width": 47.6761,
+        "bum_points": 18.2342,
+        "bust": 99.8407,
+        "bust_line": 25.6947,
+        "bust_points": 16.9463,
+        "crotch_hip_diff": 8.81363,
+        "head_l": 26.3262,
+        "height": 171.99,
+        "hip_back_width": 54.8237,
+        "hip_inclination": 9.86489,
+        "hips": 103.478,
+        "hips_line": 23.4837,
+        "leg_circ": 60.2039,
+        "neck_w": 18.9328,
+        "shoulder_incl": 21.6777,
+        "shoulder_w": 36.4568,
+        "underbust": 86.2455,
+        "vert_bust_line": 21.1388,
+        "waist": 84.3338,
+        "waist_back_width": 39.1358,
+        "waist_line": 36.8913,
+        "waist_over_bust_line": 40.5603,
+        "wrist": 16.5945,
+    }
+)
+
+#: measurements every body must give (all of ``mean_all``'s keys)
+REQUIRED = tuple(MEAN_ALL)
+
+
+class BodyError(ValueError):
+    """A body file or mapping that cannot be used; one line, naming the key."""
+
+
+def derived(body: Mapping[str, float]) -> dict[str, float]:
+    """The measurements plus the derived ``_waist_level`` and ``_leg_length``."""
+    out = dict(body)
+    out["_waist_level"] = out["height"] - out["head_l"] - out["waist_line"]
+    out["_leg_length"] = out["_waist_level"] - out["hips_line"]
+    return out
+
+
+def make_body(measurements: Mapping | None = None) -> dict[str, float]:
+    """A checked body: ``mean_all`` when ``measurements`` is None.
+
+    Accepts GarmentCode's file layout (``{"body": {...}}``) or a flat mapping.
+    Every key of :data:`REQUIRED` must be a finite positive number; unknown keys
+    are kept (they do not affect the builder). Derived keys are recomputed.
+    """
+    if measurements is None:
+        return derived(MEAN_ALL)
+    if not isinstance(measurements, Mapping):
+        raise BodyError(f"body: expected a mapping, got {type(measurements).__name__}")
+    if "body" in measurements and isinstance(measurements["body"], Mapping):
+        measurements = measurements["body"]
+    clean: dict[str, float] = {}
+    for key, value in measurements.items():
+        if str(key).startswith("_"):
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise BodyError(f"body.{key}: expected a number, got {value!r}")
+        if not math.isfinite(value):
+            raise BodyError(f"body.{key}: expected a finite number, got {value}")
+        clean[str(key)] = float(value)
+    missing = [k for k in REQUIRED if k not in clean]
+    if missing:
+        raise BodyError(f"body: missing measurements {', '.join(missing)}")
+    bad = [k for k in REQUIRED if clean[k] <= 0]
+    if bad:
+        raise BodyError(f"body.{bad[0]}: must be positive, got {clean[bad[0]]}")
+    out = derived(clean)
+    if out["_leg_length"] <= 0:
+        raise BodyError("body: height - head_l - waist_line - hips_line must be positive")
+    return out
+
+
+def load_body(path: str | os.PathLike) -> dict[str, float]:
+    """Read a body YAML in GarmentCode's schema (``body:`` mapping of measurements)."""
+    try:
+        data = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError) as err:
+        raise BodyError(f"{path}: cannot read body file: {' '.join(str(err).split())}") from None
+    try:
+        return make_body(data)
+    except BodyError as err:
+        raise BodyError(f"{path}: {err}") from None
+
+
+def default_body() -> dict[str, float]:
+    """``mean_all`` with its derived measurements."""
+    return derived(MEAN_ALL)
