@@ -35,14 +35,12 @@ Geometry (GarmentCode's rules, restated):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from aipparel.garments.builder.draft import (
+    Bottom,
     Draft,
-    Interface,
-    Seam,
     Seg,
     arc,
     arc_through,
@@ -135,21 +133,7 @@ def cut_slit(draft: Draft, hem: Seg, offset: float, width: float, depth: float, 
     return keep
 
 
-@dataclass
-class Skirt:
-    front: Draft
-    back: Draft
-    top: Interface
-    stitches: list[Seam]
-    length: float
-    rise: float
-
-    @property
-    def drafts(self) -> list[Draft]:
-        return [self.front, self.back]
-
-
-def build_circle_skirt(kind: str, body: dict, design: dict) -> Skirt:
+def build_circle_skirt(kind: str, body: dict, design: dict) -> Bottom:
     """``kind`` is ``SkirtCircle`` or ``AsymmSkirtCircle``."""
     p = design["flare-skirt"]
     rise = p["rise"]
@@ -188,7 +172,7 @@ def build_circle_skirt(kind: str, body: dict, design: dict) -> Skirt:
         [(front, fs["right"]), (front, fs["left"])], [(back, bs["right"]), (back, bs["left"])]
     )
     # GarmentCode's skirt length: the front's 'right' side seam
-    return Skirt(
+    return Bottom(
         front,
         back,
         top=[(front, fs["top"]), (back, bs["top"])],

@@ -243,6 +243,23 @@ def place_by_interface(
 Seam = tuple[tuple[Draft, Seg], tuple[Draft, Seg]]
 
 
+@dataclass
+class Bottom:
+    """A drafted skirt: front and back panels, the waist interface a waistband (or
+    the garment's top) joins, the seams between its panels, and its length and rise."""
+
+    front: Draft
+    back: Draft
+    top: Interface
+    stitches: list[Seam]
+    length: float
+    rise: float
+
+    @property
+    def drafts(self) -> list[Draft]:
+        return [self.front, self.back]
+
+
 def stitch(a: tuple[Draft, Seg], b: tuple[Draft, Seg]) -> Seam:
     return (a, b)
 

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
-from aipparel.garments.builder.draft import Draft, Interface, Seam, Seg, lerp, line, stitch
+from aipparel.garments.builder.draft import Bottom, Draft, Seg, lerp, line, stitch
 from aipparel.garments.builder.errors import GarmentError
 
 
@@ -236,21 +236,7 @@ def fitted_panel(
     return FittedPanel(draft, right, left, tops, darts)
 
 
-@dataclass
-class Pencil:
-    front: Draft
-    back: Draft
-    top: Interface
-    stitches: list[Seam]
-    length: float
-    rise: float
-
-    @property
-    def drafts(self) -> list[Draft]:
-        return [self.front, self.back]
-
-
-def build_pencil_skirt(body: dict, design: dict) -> Pencil:
+def build_pencil_skirt(body: dict, design: dict) -> Bottom:
     p = design["pencil-skirt"]
     if p["style_side_cut"] is not None:
         raise GarmentError(f"not implemented: pencil-skirt.style_side_cut={p['style_side_cut']}")
@@ -300,7 +286,7 @@ def build_pencil_skirt(body: dict, design: dict) -> Pencil:
             raise GarmentError(f"rejected: {name} side seams of different edge counts")
         stitches += [stitch((f, x), (b, y)) for x, y in zip(fs, bs, strict=True)]
     lo, hi = f.bbox3d()
-    return Pencil(
+    return Bottom(
         f,
         b,
         top=[(f, s) for s in front.top] + [(b, s) for s in back.top],
