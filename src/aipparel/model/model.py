@@ -414,7 +414,3 @@ def build_model(tokenizer, backbone=None, **small) -> AIpparelModel:
     """An AIpparel model on ``backbone`` (default: :func:`small_llama`)."""
     backbone = backbone if backbone is not None else small_llama(tokenizer, **small)
     return AIpparelModel(backbone, tokenizer)
-
-
-def as_numpy(t: torch.Tensor) -> np.ndarray:
-    return t.detach().cpu().numpy()

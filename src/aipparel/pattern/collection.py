@@ -141,9 +141,3 @@ def read_records(paths: Iterable[str | os.PathLike], tolerant: bool = False) -> 
             yield from read_jsonl_records(path)
         else:
             yield _file_record(path, tolerant)
-
-
-def is_folder_or_lines(path: str | os.PathLike) -> bool:
-    """True for what :func:`read_records` reads as many records (a folder, JSON Lines)."""
-    path = Path(path)
-    return path.is_dir() or _is_jsonl(path)
