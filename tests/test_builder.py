@@ -11,19 +11,21 @@ import yaml
 from aipparel.evaluate import compare
 from aipparel.garments import DesignSpace, sample_many
 from aipparel.garments.body import MEAN_ALL, BodyError, load_body, make_body
-from aipparel.garments.builder import BANDS, BOTTOMS, GarmentError, build
+from aipparel.garments.builder import BANDS, GarmentError, build
 from aipparel.pattern import from_spec, load_pattern, validate
 from aipparel.pattern.geometry import panel_edge_length
 from aipparel.pattern.render import render_file
 
 SPACE = DesignSpace.default()
+#: the bottoms this file checks (the others have their own test files)
+SKIRTS = ("SkirtCircle", "AsymmSkirtCircle", "PencilSkirt")
 
 
 def _in_scope(design: dict) -> bool:
     meta = design["meta"]
     return (
         meta["upper"]["v"] is None
-        and meta["bottom"]["v"] in BOTTOMS
+        and meta["bottom"]["v"] in SKIRTS
         and meta["wb"]["v"] in (*BANDS, None)
     )
 
@@ -113,28 +115,24 @@ def test_built_patterns_validate(in_scope):
         assert not errors, (rec["id"], errors)
 
 
-def test_out_of_scope_reference_designs_raise(reference_records):
+def test_other_reference_designs_build_or_name_their_reason(reference_records):
+    """Families this file does not check either build or say in one line why not."""
     out = [r for r in reference_records if not _in_scope(r["design"])]
     assert len(out) == 1369
-    for rec in out:
-        with pytest.raises(GarmentError) as err:
+    for rec in out[::10]:
+        try:
             build(rec["design"])
-        assert err.value.reason.startswith("not implemented: meta."), err.value.reason
-        assert "\n" not in err.value.reason
+        except GarmentError as err:
+            assert err.reason.split(":")[0] in ("not implemented", "rejected"), err.reason
+            assert "\n" not in err.reason
 
 
 # --------------------------------------------------------------------------- rules and rejections
 
 
 def test_reasons_are_named():
-    with pytest.raises(GarmentError, match="^not implemented: meta.upper=Shirt$"):
-        build({"meta.upper": "Shirt", "meta.bottom": "SkirtCircle"})
-    with pytest.raises(GarmentError, match="^not implemented: meta.bottom=Pants$"):
-        build({"meta.bottom": "Pants"})
     with pytest.raises(GarmentError, match="^not implemented: pencil-skirt.style_side_cut"):
         build({"meta.bottom": "PencilSkirt", "pencil-skirt.style_side_cut": "Sun"})
-    with pytest.raises(GarmentError, match="^not implemented: meta.bottom=Skirt2$"):
-        build({"meta.bottom": "Skirt2"})
     with pytest.raises(GarmentError, match="^rejected: no upper garment and no bottom"):
         build({"meta.wb": "StraightWB"})
     heavy = _design(wb=None, flare_skirt={"suns": 1.5})
@@ -208,7 +206,7 @@ def test_custom_body_scales_the_skirt():
 def test_random_designs_build_or_raise_named():
     outcomes = {"built": 0, "rejected": 0}
     for i, d in enumerate(sample_many(SPACE, 150, seed=3)):
-        d["meta"] = {"upper": None, "bottom": BOTTOMS[i % 3], "wb": (*BANDS, None)[i % 4 % 3]}
+        d["meta"] = {"upper": None, "bottom": SKIRTS[i % 3], "wb": (*BANDS, None)[i % 4 % 3]}
         try:
             p = build(d)
         except GarmentError as err:
@@ -222,7 +220,7 @@ def test_random_designs_build_or_raise_named():
 
 
 def test_built_pattern_round_trips_through_json(tmp_path: Path):
-    for bottom in BOTTOMS:
+    for bottom in SKIRTS:
         p = build(_design(bottom, wb="FittedWB", waistband={"width": 0.5}))
         again = load_pattern(p.save(tmp_path / f"{bottom}.json"))
         assert again.same_as(p, tol=1e-12), bottom

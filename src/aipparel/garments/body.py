@@ -12,7 +12,10 @@ the same facts) are computed by :func:`derived`:
 
 - ``_waist_level = height - head_l - waist_line``: the height of the waist above
   the floor (the y of the waist in a pattern's 3D frame);
-- ``_leg_length = _waist_level - hips_line``: from the hip line to the floor.
+- ``_leg_length = _waist_level - hips_line``: from the hip line to the floor;
+- ``_base_sleeve_balance = shoulder_w - 2``, ``_bust_line = 2/3 vert_bust_line
+  + 1/3 bust_line``, ``_hip_inclination = hip_inclination / 2``,
+  ``_shoulder_incl = shoulder_incl``, ``_armscye_depth = armscye_depth + 2.5``.
 """
 
 from __future__ import annotations
@@ -66,10 +69,19 @@ class BodyError(ValueError):
 
 
 def derived(body: Mapping[str, float]) -> dict[str, float]:
-    """The measurements plus the derived ``_waist_level`` and ``_leg_length``."""
+    """The measurements plus GarmentCode's derived ones (underscored keys)."""
     out = dict(body)
     out["_waist_level"] = out["height"] - out["head_l"] - out["waist_line"]
     out["_leg_length"] = out["_waist_level"] - out["hips_line"]
+    # the sleeve line sits a little closer to the neck than the shoulder width
+    out["_base_sleeve_balance"] = out["shoulder_w"] - 2
+    # the bust dart's level: mostly the vertical bust line
+    out["_bust_line"] = (1 - 1 / 3) * out["vert_bust_line"] + 1 / 3 * out["bust_line"]
+    # half the hip slope, for a smoother spread of fabric
+    out["_hip_inclination"] = out["hip_inclination"] / 2
+    out["_shoulder_incl"] = out["shoulder_incl"]
+    # 2.5 cm of ease in the armhole
+    out["_armscye_depth"] = out["armscye_depth"] + 2.5
     return out
 
 

@@ -6,49 +6,87 @@ defaults), measures it on ``body`` (GarmentCode's ``mean_all`` by default; see
 :mod:`aipparel.garments.body`) and returns a :class:`aipparel.pattern.Pattern`
 with GarmentCode's panel names, edge order, edge labels and stitches.
 
-Implemented so far (``meta.upper`` null only):
+Each garment family lives in its own module and returns a
+:class:`~aipparel.garments.builder.draft.Part`; :data:`UPPERS` and
+:data:`BOTTOMS` name the function for each ``meta.upper`` / ``meta.bottom``
+option (imported when first used).
 
-=====================  ===================================================
-``meta.bottom``        ``SkirtCircle``, ``AsymmSkirtCircle``, ``PencilSkirt``
-``meta.wb``            ``StraightWB``, ``FittedWB``, null
-=====================  ===================================================
-
-Assembly, as GarmentCode's ``MetaGarment`` does it without an upper garment: the
-waistband (if any) is built for the skirt's rise and stays where it is built;
-the skirt is then placed 5 cm below it (:func:`draft.place_by_interface`) and
-its top stitched to the band's bottom, front to front and back to back; where
-the skirt's waist is in several pieces (between darts) the band's edge is split
-to match (:func:`draft.join_waist`). The
-topmost piece's top edges get the label ``lower_interface``. Panels are
-labelled ``body`` (waistband) and ``leg`` (skirt), and ``panel_order`` is
-GarmentCode's (:func:`draft.panel_order`).
+Assembly, as GarmentCode's ``MetaGarment`` does it: the upper garment (if any)
+is built and its panels labelled ``body``; the bottom is built with rise 1
+under a fitted top; the waistband (if any) is built for the bottom's rise (1
+without a bottom), placed 5 cm below the upper garment's ``bottom`` interface
+and connected to it (:func:`draft.connect`, which splits edges where the two
+sides are cut differently); the bottom is placed 5 cm below the piece above it
+and connected the same way. The top edges of the topmost lower piece (band, or
+bottom without band) get the label ``lower_interface``; bottom panels are
+labelled ``leg``. ``panel_order`` is GarmentCode's (:func:`draft.panel_order`).
 
 Anything else raises :class:`GarmentError` with a one-line named reason:
-``not implemented: meta.upper=Shirt``, ``rejected: ...`` for designs GarmentCode
-refuses (its ``assert_param_combinations``, total-length and
-self-intersection checks, and geometry it cannot build), ``invalid design: ...`` for designs outside the
-design space.
+``not implemented: ...`` for what is not built yet, ``rejected: ...`` for
+designs GarmentCode refuses (its element checks, total length, self-intersecting
+panels and geometry it cannot build), ``invalid design: ...`` for designs
+outside the design space, ``invalid body: ...``.
 """
 
 from __future__ import annotations
 
+import importlib
 import os
 from collections.abc import Mapping
 from typing import Any
 
 from aipparel.garments.body import BodyError, load_body, make_body
-from aipparel.garments.builder.circle_skirt import build_circle_skirt
-from aipparel.garments.builder.draft import join_waist, panel_order, place_by_interface, resolve
+from aipparel.garments.builder.draft import (
+    Part,
+    as_interface,
+    connect,
+    panel_order,
+    place_by_interface,
+    resolve,
+)
 from aipparel.garments.builder.errors import GarmentError
-from aipparel.garments.builder.pencil_skirt import build_pencil_skirt
 from aipparel.garments.builder.waistband import build_band
 from aipparel.garments.design import DesignError, DesignSpace
 from aipparel.pattern.spec import Pattern
 from aipparel.pattern.validate import validate
 
-BOTTOMS = ("SkirtCircle", "AsymmSkirtCircle", "PencilSkirt")
+#: ``meta.upper`` option -> (module, function); called as f(body, design, fitted=...)
+UPPERS = {
+    "Shirt": ("shirt", "build_shirt"),
+    "FittedShirt": ("shirt", "build_shirt"),
+}
+#: ``meta.bottom`` option -> (module, function); called as f(body, design, rise=...)
+BOTTOMS = {
+    "SkirtCircle": ("circle_skirt", "build_skirt_circle"),
+    "AsymmSkirtCircle": ("circle_skirt", "build_asymm_skirt_circle"),
+    "PencilSkirt": ("pencil_skirt", "build_pencil_skirt"),
+    "Skirt2": ("skirt_paneled", "build_skirt2"),
+    "SkirtManyPanels": ("skirt_paneled", "build_skirt_many_panels"),
+    "GodetSkirt": ("godet", "build_godet_skirt"),
+    "SkirtLevels": ("skirt_levels", "build_skirt_levels"),
+    "Pants": ("pants", "build_pants"),
+}
 BANDS = ("StraightWB", "FittedWB")
 FLARE_SKIRTS = ("SkirtCircle", "AsymmSkirtCircle", "SkirtManyPanels")
+
+
+def _function(table: dict, option: str, path: str):
+    module, name = table[option]
+    try:
+        mod = importlib.import_module(f"{__name__}.{module}")
+        return getattr(mod, name)
+    except (ImportError, AttributeError):
+        raise GarmentError(f"not implemented: {path}={option}") from None
+
+
+def implemented(option: str) -> bool:
+    """Whether the builder has the module for a ``meta.upper``/``meta.bottom`` option."""
+    table = UPPERS if option in UPPERS else BOTTOMS
+    try:
+        _function(table, option, "meta")
+    except GarmentError:
+        return False
+    return True
 
 
 def _values(design: Any) -> dict:
@@ -59,19 +97,13 @@ def _values(design: Any) -> dict:
 
 
 def check_design(d: Mapping) -> None:
-    """Raise GarmentError unless the design is in scope and GarmentCode accepts it."""
+    """Raise GarmentError if GarmentCode would refuse the design's combination of parts."""
     meta = d["meta"]
     upper, wb, bottom = meta["upper"], meta["wb"], meta["bottom"]
-    if upper is not None:
-        raise GarmentError(f"not implemented: meta.upper={upper}")
-    if bottom is None:
+    if upper is None and bottom is None:
         # GarmentCode: "Empty pattern or singular belt"
         raise GarmentError("rejected: no upper garment and no bottom (empty pattern or belt only)")
-    if bottom not in BOTTOMS:
-        raise GarmentError(f"not implemented: meta.bottom={bottom}")
-    if wb is not None and wb not in BANDS:
-        raise GarmentError(f"not implemented: meta.wb={wb}")
-    if bottom in FLARE_SKIRTS:
+    if bottom in FLARE_SKIRTS and upper is None:
         band = d["waistband"]
         loose = wb is None or band["waist"] > 1.0 or band["width"] <= 0.25
         heavy = d["flare-skirt"]["length"] > 0.5 or d["flare-skirt"]["suns"] > 0.75
@@ -79,6 +111,53 @@ def check_design(d: Mapping) -> None:
             raise GarmentError(
                 "rejected: a heavy flared skirt without a fitted waistband would slide off"
             )
+
+
+def _band_part(kind: str, body: dict, d: dict, rise: float) -> Part:
+    band = build_band(kind, body, d, rise)
+    return Part(
+        band.drafts,
+        {"top": as_interface(band.top), "bottom": as_interface(band.bottom)},
+        list(band.stitches),
+        band.length(),
+    )
+
+
+def assemble(body: dict, d: Mapping) -> tuple[list[Part], list, float]:
+    """Build and join the parts of a checked design: (parts, seams between them,
+    total length)."""
+    meta = d["meta"]
+    upper, wb, bottom = meta["upper"], meta["wb"], meta["bottom"]
+    parts: list[Part] = []
+    seams: list = []
+    if upper is not None:
+        top = _function(UPPERS, upper, "meta.upper")(body, d, fitted=upper == "FittedShirt")
+        top.set_label("body")
+        parts.append(top)
+    lower = None
+    if bottom is not None:
+        rise = 1.0 if upper is not None and "Fitted" in upper else None
+        lower = _function(BOTTOMS, bottom, "meta.bottom")(body, d, rise=rise)
+    if wb is not None:
+        band = _band_part(wb, body, d, lower.rise if lower is not None else 1.0)
+        if parts:
+            place_by_interface(
+                band.drafts, band.interfaces["top"], parts[-1].interfaces["bottom"], 5.0
+            )
+            seams += connect(parts[-1].interfaces["bottom"], band.interfaces["top"])
+        band.interfaces["top"].label("lower_interface")
+        band.set_label("body")
+        parts.append(band)
+    if lower is not None:
+        if parts:
+            above = parts[-1].interfaces["bottom"]
+            place_by_interface(lower.drafts, lower.interfaces["top"], above, 5.0)
+            seams += connect(above, lower.interfaces["top"])
+        if wb is None:
+            lower.interfaces["top"].label("lower_interface")
+        lower.set_label("leg")
+        parts.append(lower)
+    return parts, seams, sum(p.length for p in parts)
 
 
 def build(design: Any, body: Mapping | str | os.PathLike | None = None) -> Pattern:
@@ -90,38 +169,24 @@ def build(design: Any, body: Mapping | str | os.PathLike | None = None) -> Patte
         b = load_body(body) if isinstance(body, (str, os.PathLike)) else make_body(body)
     except BodyError as err:
         raise GarmentError(f"invalid body: {err}") from None
-    meta = d["meta"]
     try:
-        if meta["bottom"] == "PencilSkirt":
-            skirt = build_pencil_skirt(b, d)
-        else:
-            skirt = build_circle_skirt(meta["bottom"], b, d)
-        for draft in skirt.drafts:
-            draft.label = "leg"
-        drafts, stitches = list(skirt.drafts), list(skirt.stitches)
-        length, top = skirt.length, skirt.top
-        if meta["wb"] is not None:
-            band = build_band(meta["wb"], b, d, skirt.rise)
-            for draft in band.drafts:
-                draft.label = "body"
-            place_by_interface(skirt.drafts, skirt.top, band.bottom, gap=5.0)
-            drafts = band.drafts + drafts
-            stitches = band.stitches + stitches + join_waist(band.bottom, skirt.top)
-            length, top = length + band.length(), band.top
+        parts, seams, length = assemble(b, d)
     except GarmentError:
         raise
-    except (ValueError, ZeroDivisionError) as err:
+    except (ValueError, ZeroDivisionError, FloatingPointError) as err:
         raise GarmentError(f"rejected: geometry cannot be built ({err})") from None
-    for _, seg in top:
-        seg.label = "lower_interface"
     # GarmentCode's total-length check: no longer than from the neck to the floor
     floor = b["height"] - b["head_l"]
     if length > floor + 1:
         raise GarmentError(
             f"rejected: total length {length:.1f} cm reaches below the floor ({floor:.1f} cm)"
         )
-    panels = {draft.name: draft.to_panel() for draft in drafts}
-    resolved = tuple(resolve(s) for s in stitches)
+    drafts = [dr for p in parts for dr in p.drafts]
+    panels = {dr.name: dr.to_panel() for dr in drafts}
+    if len(panels) != len(drafts):
+        raise GarmentError("rejected: two panels with the same name")
+    stitches = [st for p in parts for st in p.stitches] + seams
+    resolved = tuple(resolve(st) for st in stitches)
     pattern = Pattern(panels, resolved, tuple(panel_order(panels)))
     # GarmentCode's sampler drops designs with a self-intersecting panel
     for finding in validate(pattern, warnings=False):
@@ -131,4 +196,13 @@ def build(design: Any, body: Mapping | str | os.PathLike | None = None) -> Patte
     return pattern
 
 
-__all__ = ["BANDS", "BOTTOMS", "GarmentError", "build", "check_design"]
+__all__ = [
+    "BANDS",
+    "BOTTOMS",
+    "UPPERS",
+    "GarmentError",
+    "assemble",
+    "build",
+    "check_design",
+    "implemented",
+]

@@ -41,6 +41,7 @@ import numpy as np
 from aipparel.garments.builder.draft import (
     Bottom,
     Draft,
+    Interface,
     Seg,
     arc,
     arc_through,
@@ -133,10 +134,34 @@ def cut_slit(draft: Draft, hem: Seg, offset: float, width: float, depth: float, 
     return keep
 
 
-def build_circle_skirt(kind: str, body: dict, design: dict) -> Bottom:
-    """``kind`` is ``SkirtCircle`` or ``AsymmSkirtCircle``."""
+def waist_parts(body: dict, front, back) -> tuple[Interface, Interface]:
+    """The front and back waist edges as two interfaces whose ruffles make them
+    project onto the body's front and back waist (``waist - waist_back_width``
+    and ``waist_back_width``): GarmentCode matches skirts, bands and tops this
+    way. ``front``/``back``: (draft, seg or list of segs)."""
+    matches = (body["waist"] - body["waist_back_width"], body["waist_back_width"])
+    parts = []
+    for (draft, segs), match in zip((front, back), matches, strict=True):
+        segs = [segs] if isinstance(segs, Seg) else list(segs)
+        parts.append(Interface.of(draft, segs, sum(s.length() for s in segs) / match))
+    return parts[0], parts[1]
+
+
+def waist_interface(body: dict, front, back, flip: bool = False) -> Interface:
+    """:func:`waist_parts` joined, front first; ``flip`` marks every edge as
+    running against the interface (GarmentCode's reversed single-edge tops)."""
+    one, two = waist_parts(body, front, back)
+    if flip:
+        one.flip_edges()
+        two.flip_edges()
+    return Interface.join(one, two)
+
+
+def build_circle_skirt(kind: str, body: dict, design: dict, rise: float | None = None) -> Bottom:
+    """``kind`` is ``SkirtCircle`` or ``AsymmSkirtCircle``; ``rise`` overrides the
+    design's (MetaGarment passes 1 under a fitted top)."""
     p = design["flare-skirt"]
-    rise = p["rise"]
+    rise = p["rise"] if rise is None else rise
     waist = lerp(body["hips"], body["waist"], rise)
     length = rise * body["hips_line"] + p["length"] * body["_leg_length"]
     length = max(length, 5.0)
@@ -175,8 +200,16 @@ def build_circle_skirt(kind: str, body: dict, design: dict) -> Bottom:
     return Bottom(
         front,
         back,
-        top=[(front, fs["top"]), (back, bs["top"])],
+        top=waist_interface(body, (front, fs["top"]), (back, bs["top"]), flip=True),
         stitches=stitches,
         length=fs["right"].length(),
         rise=rise,
     )
+
+
+def build_skirt_circle(body: dict, design: dict, rise: float | None = None) -> Bottom:
+    return build_circle_skirt("SkirtCircle", body, design, rise)
+
+
+def build_asymm_skirt_circle(body: dict, design: dict, rise: float | None = None) -> Bottom:
+    return build_circle_skirt("AsymmSkirtCircle", body, design, rise)

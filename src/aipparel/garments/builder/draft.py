@@ -5,16 +5,21 @@ and placement come out the same:
 
 - A :class:`Seg` is one edge: straight, a circular arc given by radius and
   the SVG flags (``large_arc``; ``right`` = bulges to the right of start -> end,
-  y up) or a quadratic Bezier (edge-relative control point). Interfaces (edge
-  groups that get stitched) and seams hold Seg objects, so they follow an edge
-  through reversal and later cuts; edge indices are looked up at assembly.
+  y up), or a quadratic or cubic Bezier (edge-relative control points).
+  Interfaces and seams hold Seg objects, so they follow an edge through
+  reversal and later cuts; edge indices are looked up at assembly.
 - A :class:`Draft` is a closed loop of Segs in a local 2D frame, placed by a 3D
-  translation (no rotation: the bottoms built so far are all parallel to the
-  body's XY plane). Every translation re-checks orientation ("autonorm"): the
-  panel normal (+z for a counter-clockwise loop) must point away from the body
-  axis (the sign of the translation's z); otherwise the loop is reversed, i.e.
-  the edge order and every edge's direction flip. Front panels (z > 0) are
-  therefore counter-clockwise and back panels clockwise.
+  rotation (scipy) and translation. Every move re-checks orientation
+  ("autonorm"): the panel normal (local +z for a counter-clockwise loop,
+  rotated) must not point towards the body axis (its dot product with the
+  translation must not be negative); otherwise the loop is reversed, i.e. the
+  edge order and every edge's direction flip. Unrotated front panels (z > 0)
+  are therefore counter-clockwise and back panels clockwise.
+- An :class:`Interface` is an ordered group of edges that is stitched as one,
+  with GarmentCode's ruffle, direction and right/wrong flags per edge;
+  :func:`connect` stitches two of them, splitting edges where the two sides
+  are cut differently. A :class:`Part` is a built component (drafts,
+  interfaces, inner seams, length, rise).
 - Assembly (:meth:`Draft.to_panel`): the first edge's start becomes vertex 0.
   GarmentCode moves the translation to that point exactly but shifts the
   vertices only by its integer part (``int()``, truncation toward 0), so a
@@ -28,12 +33,13 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from aipparel.garments.builder.errors import GarmentError
-from aipparel.pattern.geometry import Arc, arc_geometry
+from aipparel.pattern.geometry import Arc, abs_to_rel, arc_geometry, edge_length
 from aipparel.pattern.names import panel_label
 from aipparel.pattern.placement import panel_universal_translation
-from aipparel.pattern.spec import Circle, Edge, Panel, Quadratic, Stitch, StitchSide
+from aipparel.pattern.spec import Circle, Cubic, Edge, Panel, Quadratic, Stitch, StitchSide
 
 
 def lerp(a: float, b: float, f: float) -> float:
@@ -45,61 +51,170 @@ def lerp(a: float, b: float, f: float) -> float:
 
 @dataclass(eq=False)
 class Seg:
-    """One edge while drafting: a line, an arc ``(radius, large_arc, right)`` or a
-    quadratic Bezier whose control point ``quad`` is edge-relative (u, v)."""
+    """One edge: a line, an arc ``(radius, large_arc, right)``, a quadratic Bezier
+    whose control point ``quad`` is edge-relative (u, v), or a cubic Bezier with
+    two edge-relative controls ``cubic``."""
 
     start: np.ndarray
     end: np.ndarray
     arc: tuple[float, bool, bool] | None = None
     label: str | None = None
     quad: tuple[float, float] | None = None
+    cubic: tuple[tuple[float, float], tuple[float, float]] | None = None
+
+    @property
+    def is_curve(self) -> bool:
+        return self.quad is not None or self.cubic is not None
+
+    def rel_controls(self) -> list[tuple[float, float]]:
+        if self.quad is not None:
+            return [tuple(self.quad)]
+        if self.cubic is not None:
+            return [tuple(c) for c in self.cubic]
+        return []
+
+    def set_rel_controls(self, controls) -> None:
+        controls = [(float(u), float(v)) for u, v in controls]
+        self.quad = controls[0] if len(controls) == 1 else None
+        self.cubic = (controls[0], controls[1]) if len(controls) == 2 else None
 
     def reverse(self) -> None:
         self.start, self.end = self.end, self.start
         if self.arc is not None:
             r, large, right = self.arc
             self.arc = (r, large, not right)
-        if self.quad is not None:
-            self.quad = (1.0 - self.quad[0], -self.quad[1])
+        controls = self.rel_controls()
+        if controls:
+            self.set_rel_controls([(1.0 - u, -v) for u, v in reversed(controls)])
+
+    def reflect_features(self) -> None:
+        """After the end points were mirrored: mirror the bulge too."""
+        if self.arc is not None:
+            r, large, right = self.arc
+            self.arc = (r, large, not right)
+        controls = self.rel_controls()
+        if controls:
+            self.set_rel_controls([(u, -v) for u, v in controls])
 
     def geometry(self) -> Arc:
         assert self.arc is not None
         return arc_geometry(self.start, self.end, *self.arc)
 
+    def curvature(self):
+        """The spec curvature of this edge (None for a line)."""
+        if self.arc is not None:
+            return Circle(self.arc[0], self.arc[1], self.arc[2])
+        if self.quad is not None:
+            return Quadratic((float(self.quad[0]), float(self.quad[1])))
+        if self.cubic is not None:
+            (u1, v1), (u2, v2) = self.cubic
+            return Cubic((float(u1), float(v1)), (float(u2), float(v2)))
+        return None
+
     def controls(self) -> np.ndarray:
-        """A quadratic's three absolute control points."""
-        assert self.quad is not None
+        """A Bezier's absolute control points, ends included."""
         d = self.end - self.start
-        c = self.start + self.quad[0] * d + self.quad[1] * np.array([-d[1], d[0]])
-        return np.vstack([self.start, c, self.end])
+        normal = np.array([-d[1], d[0]])
+        inner = [self.start + u * d + v * normal for u, v in self.rel_controls()]
+        return np.vstack([self.start, *inner, self.end])
 
     def at(self, t) -> np.ndarray:
         t = np.asarray(t, dtype=float)[..., None]
         if self.arc is not None:
             return self.geometry().point(t[..., 0])
-        if self.quad is not None:
-            p0, p1, p2 = self.controls()
-            return (1 - t) ** 2 * p0 + 2 * (1 - t) * t * p1 + t**2 * p2
+        if self.is_curve:
+            cp = self.controls()
+            n = len(cp) - 1
+            out = 0.0
+            for k in range(n + 1):
+                out = out + math.comb(n, k) * (1 - t) ** (n - k) * t**k * cp[k]
+            return out
         return self.start + t * (self.end - self.start)
 
     def length(self) -> float:
         if self.arc is not None:
             return self.geometry().length
-        if self.quad is not None:
-            p = self.at(np.linspace(0.0, 1.0, 2001))
-            return float(np.sum(np.hypot(*np.diff(p, axis=0).T)))
+        if self.is_curve:
+            return edge_length(self.start, self.end, self.curvature())
         return float(np.hypot(*(self.end - self.start)))
 
     def points(self, inner: int = 9) -> np.ndarray:
-        """Start, ``inner`` evenly spaced points (by parameter), end; a line: its ends.
+        """Start, ``inner`` evenly spaced points (by length), end; a line: its ends.
 
         GarmentCode's bounding boxes use this linearisation (9 inner points on
         curves, none on lines)."""
-        if self.arc is None and self.quad is None:
+        if self.arc is None and not self.is_curve:
             return np.vstack([self.start, self.end])
-        pts = self.at(np.linspace(0.0, 1.0, inner + 2))
+        if self.arc is not None:
+            ts = np.linspace(0.0, 1.0, inner + 2)
+        else:
+            ts = param_at_lengths(self, np.linspace(0.0, 1.0, inner + 2))
+        pts = self.at(ts)
         pts[0], pts[-1] = self.start, self.end
         return pts
+
+    def copy(self) -> Seg:
+        return Seg(self.start.copy(), self.end.copy(), self.arc, self.label, self.quad, self.cubic)
+
+
+def param_at_lengths(seg: Seg, shares) -> np.ndarray:
+    """Curve parameters at the given shares of a Bezier's length (0 and 1 exact)."""
+    shares = np.asarray(shares, dtype=float)
+    t = np.linspace(0.0, 1.0, 2049)
+    p = seg.at(t)
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
+    out = np.interp(shares * s[-1], s, t)
+    # one Newton step on the exact speed sharpens the dense-table estimate
+    total = seg.length()
+    cp = seg.controls()
+    n = len(cp) - 1
+    deriv = n * np.diff(cp, axis=0)
+    for i, (share, ti) in enumerate(zip(shares, out, strict=True)):
+        if share <= 0.0 or share >= 1.0:
+            out[i] = 0.0 if share <= 0.0 else 1.0
+            continue
+        head = crop_bezier(cp, 0.0, ti)
+        have = edge_length(head[0], head[-1], _curvature_of(head))
+        m = n - 1
+        speed_vec = sum(
+            math.comb(m, k) * (1 - ti) ** (m - k) * ti**k * deriv[k] for k in range(m + 1)
+        )
+        speed = float(np.hypot(*speed_vec))
+        if speed > 1e-12:
+            out[i] = min(max(ti + (share * total - have) / speed, 0.0), 1.0)
+    return out
+
+
+def crop_bezier(cp: np.ndarray, a: float, b: float) -> np.ndarray:
+    """Control points of the part of a Bezier between parameters a < b."""
+
+    def split(points: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
+        left, right, level = [points[0]], [points[-1]], points
+        while len(level) > 1:
+            level = (1 - t) * level[:-1] + t * level[1:]
+            left.append(level[0])
+            right.append(level[-1])
+        return np.array(left), np.array(right[::-1])
+
+    _, tail = split(np.asarray(cp, dtype=float), a)
+    if b >= 1.0:
+        return tail
+    head, _ = split(tail, (b - a) / (1 - a) if a < 1 else 0.0)
+    return head
+
+
+def _curvature_of(cp: np.ndarray):
+    start, end = cp[0], cp[-1]
+    rel = [tuple(abs_to_rel(start, end, c)) for c in cp[1:-1]]
+    return Quadratic(rel[0]) if len(rel) == 1 else Cubic(rel[0], rel[1])
+
+
+def bezier_from_points(cp: np.ndarray, label: str | None = None) -> Seg:
+    """A Seg from absolute Bezier control points (3: quadratic, 4: cubic)."""
+    cp = np.asarray(cp, dtype=float)
+    seg = Seg(cp[0].copy(), cp[-1].copy(), label=label)
+    seg.set_rel_controls([abs_to_rel(cp[0], cp[-1], c) for c in cp[1:-1]])
+    return seg
 
 
 def line(a, b, label: str | None = None) -> Seg:
@@ -113,6 +228,20 @@ def arc(a, b, radius: float, large_arc: bool = False, right: bool = True) -> Seg
         np.asarray(b, dtype=float),
         (float(radius), bool(large_arc), bool(right)),
     )
+
+
+def quad(a, b, control, label: str | None = None) -> Seg:
+    """A quadratic Bezier with an edge-relative control point (u, v)."""
+    seg = Seg(np.asarray(a, dtype=float), np.asarray(b, dtype=float), label=label)
+    seg.set_rel_controls([control])
+    return seg
+
+
+def cubic(a, b, c1, c2, label: str | None = None) -> Seg:
+    """A cubic Bezier with two edge-relative control points."""
+    seg = Seg(np.asarray(a, dtype=float), np.asarray(b, dtype=float), label=label)
+    seg.set_rel_controls([c1, c2])
+    return seg
 
 
 def arc_through(a, b, point) -> Seg:
@@ -130,12 +259,13 @@ def arc_through(a, b, point) -> Seg:
 
 @dataclass(eq=False)
 class Draft:
-    """A panel being drafted: a closed chain of Segs and a 3D translation."""
+    """A panel being drafted: a closed chain of Segs, a 3D rotation and translation."""
 
     name: str
     segs: list[Seg]
     translation: np.ndarray = field(default_factory=lambda: np.zeros(3))
     label: str | None = None
+    rotation: Rotation = field(default_factory=Rotation.identity)
 
     def outline(self) -> np.ndarray:
         return np.vstack([s.points()[:-1] for s in self.segs])
@@ -150,13 +280,51 @@ class Draft:
         for s in self.segs:
             s.reverse()
 
+    def normal(self) -> np.ndarray:
+        """The outward side of the fabric in 3D: +z of the local frame for a
+        counter-clockwise loop, rotated."""
+        local = np.array([0.0, 0.0, 1.0 if self.signed_area() > 0 else -1.0])
+        return self.rotation.apply(local)
+
     def autonorm(self) -> None:
-        normal_z = 1.0 if self.signed_area() > 0 else -1.0
-        if normal_z * self.translation[2] < 0:
+        """GarmentCode's rule: the normal must not point towards the body axis
+        (its dot product with the translation must not be negative)."""
+        if float(self.normal() @ self.translation) < 0:
             self.reverse()
 
     def translate_by(self, delta) -> Draft:
         self.translation = self.translation + np.asarray(delta, dtype=float)
+        self.autonorm()
+        return self
+
+    def translate_to(self, position) -> Draft:
+        self.translation = np.asarray(position, dtype=float).copy()
+        self.autonorm()
+        return self
+
+    def rotate_by(self, rotation: Rotation) -> Draft:
+        self.rotation = rotation * self.rotation
+        self.autonorm()
+        return self
+
+    def rotate_to(self, rotation: Rotation) -> Draft:
+        self.rotation = rotation
+        self.autonorm()
+        return self
+
+    def mirror(self) -> Draft:
+        """The mirror image about the body's vertical mid-plane: local x -> -x
+        (bulges mirrored too), translation x -> -x, and the rotation's Y and Z
+        Euler angles (intrinsic XYZ) negated; then the orientation rule."""
+        for s in self.segs:
+            s.start = np.array([-s.start[0], s.start[1]])
+            s.end = np.array([-s.end[0], s.end[1]])
+            s.reflect_features()
+        self.translation = self.translation * np.array([-1.0, 1.0, 1.0])
+        euler = self.rotation.as_euler("XYZ")
+        euler[1] *= -1
+        euler[2] *= -1
+        self.rotate_to(Rotation.from_euler("XYZ", euler))
         self.autonorm()
         return self
 
@@ -169,51 +337,169 @@ class Draft:
 
     def to_3d(self, pts) -> np.ndarray:
         pts = np.atleast_2d(np.asarray(pts, dtype=float))
-        return np.column_stack([pts, np.zeros(len(pts))]) + self.translation
+        return self.rotation.apply(np.column_stack([pts, np.zeros(len(pts))])) + self.translation
+
+    def bbox2d(self) -> tuple[np.ndarray, np.ndarray]:
+        pts = np.vstack([s.points() for s in self.segs])
+        return pts.min(axis=0), pts.max(axis=0)
 
     def bbox3d(self) -> tuple[np.ndarray, np.ndarray]:
         pts = self.to_3d(np.vstack([s.points() for s in self.segs]))
         return pts.min(axis=0), pts.max(axis=0)
 
+    def length(self) -> float:
+        """GarmentCode's panel length: the height of the local bounding box."""
+        lo, hi = self.bbox2d()
+        return float(hi[1] - lo[1])
+
     def substitute(self, old: Seg, new: list[Seg]) -> None:
-        i = self.segs.index(old)
+        i = self.index(old)
         self.segs[i : i + 1] = new
 
     def index(self, seg: Seg) -> int:
-        return next(i for i, s in enumerate(self.segs) if s is seg)
+        for i, s in enumerate(self.segs):
+            if s is seg:
+                return i
+        raise GarmentError(f"rejected: an edge of panel {self.name} was replaced before stitching")
 
     def to_panel(self) -> Panel:
         """The Panel value (GarmentCode's assembly; see the module notes)."""
         pivot = self.segs[0].start
-        translation = self.translation + np.array([pivot[0], pivot[1], 0.0])
+        translation = self.to_3d(pivot)[0]
         shift = np.array([math.trunc(pivot[0]), math.trunc(pivot[1])], dtype=float)
         vertices = [tuple(float(c) for c in s.start - shift) for s in self.segs]
         n = len(self.segs)
-        edges = []
-        for i, s in enumerate(self.segs):
-            curvature = None
-            if s.arc is not None:
-                curvature = Circle(s.arc[0], s.arc[1], s.arc[2])
-            elif s.quad is not None:
-                curvature = Quadratic((float(s.quad[0]), float(s.quad[1])))
-            edges.append(Edge(i, (i + 1) % n, curvature, s.label))
+        edges = [Edge(i, (i + 1) % n, s.curvature(), s.label) for i, s in enumerate(self.segs)]
+        rotation = (0.0, 0.0, 0.0)
+        if not np.allclose(self.rotation.as_quat(), [0.0, 0.0, 0.0, 1.0], atol=0.0, rtol=0.0):
+            rotation = tuple(float(c) for c in self.rotation.as_euler("XYZ", degrees=True))
         return Panel(
             self.name,
             tuple(vertices),
             tuple(edges),
             tuple(float(c) for c in translation),
-            (0.0, 0.0, 0.0),
+            rotation,
             self.label or panel_label(self.name),
         )
 
 
-#: an interface: (draft, seg) pairs, in order
-Interface = list[tuple[Draft, Seg]]
+class Interface:
+    """Edges that are stitched as one unit, in order: (draft, seg) items with a
+    ruffle coefficient, a direction flag and a right/wrong flag per edge.
+
+    The ruffle of an edge says how much longer it is than what it is sewn to:
+    its *projecting length* is ``length / ruffle`` (GarmentCode's gathers).
+    ``flip[i]`` marks an edge that runs against the interface's direction
+    (set by :meth:`reverse` with ``with_edge_dir_reverse`` or :meth:`flip_edges`);
+    splitting such an edge lists its pieces in the interface's direction.
+    """
+
+    def __init__(self, items=(), ruffle: float | list[float] = 1.0, right_wrong: bool = False):
+        self.items: list[tuple[Draft, Seg]] = list(items)
+        n = len(self.items)
+        if isinstance(ruffle, (list, tuple, np.ndarray)):
+            if len(ruffle) != n:
+                raise ValueError(f"{len(ruffle)} ruffle coefficients for {n} edges")
+            self.ruffle = [float(r) for r in ruffle]
+        else:
+            self.ruffle = [float(ruffle)] * n
+        self.flip = [False] * n
+        self.right_wrong = [bool(right_wrong)] * n
+
+    @classmethod
+    def of(cls, draft: Draft, segs, ruffle: float | list[float] = 1.0, right_wrong=False):
+        """The interface of one draft's edges (a Seg or a list of Segs)."""
+        segs = [segs] if isinstance(segs, Seg) else list(segs)
+        return cls([(draft, s) for s in segs], ruffle, right_wrong)
+
+    @classmethod
+    def join(cls, *parts: Interface) -> Interface:
+        """One interface of several, their edges in the given order."""
+        out = cls()
+        for part in parts:
+            part = as_interface(part)
+            out.items += part.items
+            out.ruffle += part.ruffle
+            out.flip += part.flip
+            out.right_wrong += part.right_wrong
+        return out
+
+    def copy(self) -> Interface:
+        return Interface.join(self)
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+    def __iter__(self):
+        return iter(self.items)
+
+    def __getitem__(self, i):
+        return self.items[i]
+
+    @property
+    def segs(self) -> list[Seg]:
+        return [s for _, s in self.items]
+
+    @property
+    def drafts(self) -> list[Draft]:
+        return [d for d, _ in self.items]
+
+    def reverse(self, with_edge_dir_reverse: bool = False) -> Interface:
+        """Reverse the order of the edges (in place; the edges themselves stay)."""
+        for values in (self.items, self.ruffle, self.flip, self.right_wrong):
+            values.reverse()
+        if with_edge_dir_reverse:
+            self.flip = [not f for f in self.flip]
+        return self
+
+    def flip_edges(self) -> Interface:
+        self.flip = [not f for f in self.flip]
+        return self
+
+    def set_right_wrong(self, value: bool) -> Interface:
+        self.right_wrong = [bool(value)] * len(self.items)
+        return self
+
+    def label(self, label: str) -> None:
+        for _, seg in self.items:
+            seg.label = label
+
+    def lengths(self) -> np.ndarray:
+        return np.array([s.length() for _, s in self.items])
+
+    def projecting_lengths(self) -> np.ndarray:
+        """Each edge's length over its ruffle (coefficients within 1e-3 of 1 count as 1)."""
+        out = self.lengths()
+        for i, r in enumerate(self.ruffle):
+            if abs(r - 1.0) >= 1e-3:
+                out[i] = out[i] / r
+        return out
+
+    def projecting_fractions(self) -> np.ndarray:
+        lengths = self.projecting_lengths()
+        return lengths / lengths.sum()
+
+    def bbox(self) -> tuple[np.ndarray, np.ndarray]:
+        pts = np.vstack([d.to_3d(s.points()) for d, s in self.items])
+        return pts.min(axis=0), pts.max(axis=0)
+
+    def substitute(self, i: int, segs: list[Seg], draft: Draft) -> None:
+        """Put ``segs`` (all of ``draft``) in place of item ``i``; they inherit its flags."""
+        r, f, rw = self.ruffle[i], self.flip[i], self.right_wrong[i]
+        k = len(segs)
+        self.items[i : i + 1] = [(draft, s) for s in segs]
+        self.ruffle[i : i + 1] = [r] * k
+        self.flip[i : i + 1] = [f] * k
+        self.right_wrong[i : i + 1] = [rw] * k
 
 
-def interface_bbox(interface: Interface) -> tuple[np.ndarray, np.ndarray]:
-    pts = np.vstack([d.to_3d(s.points()) for d, s in interface])
-    return pts.min(axis=0), pts.max(axis=0)
+def as_interface(value) -> Interface:
+    """An Interface from an Interface or a plain list of (draft, seg) pairs."""
+    return value if isinstance(value, Interface) else Interface(value)
+
+
+def interface_bbox(interface) -> tuple[np.ndarray, np.ndarray]:
+    return as_interface(interface).bbox()
 
 
 def group_bbox(drafts: list[Draft]) -> tuple[np.ndarray, np.ndarray]:
@@ -222,98 +508,218 @@ def group_bbox(drafts: list[Draft]) -> tuple[np.ndarray, np.ndarray]:
 
 
 def place_by_interface(
-    drafts: list[Draft], own: Interface, other: Interface, gap: float = 5.0
+    drafts: list[Draft],
+    own,
+    other,
+    gap: float = 2.0,
+    alignment: str = "center",
+    gap_dir=None,
 ) -> None:
-    """Move ``drafts`` as one block so that the centre of ``own``'s bounding box
-    sits ``gap`` cm away from the centre of ``other``'s, the gap pointing from
-    the block's centre towards ``own`` (so a skirt hangs below its waistband)."""
+    """Move ``drafts`` as one block so that ``own``'s bounding-box centre sits
+    ``gap`` cm from ``other``'s (GarmentCode's ``place_by_interface``).
+
+    ``alignment`` ``top``/``bottom`` align the boxes' highest/lowest y instead of
+    their centres' y, ``left``/``right`` their largest/smallest x. The gap points
+    along ``gap_dir``, by default from the block's centre towards ``own`` (so a
+    skirt hangs below its waistband)."""
     lo, hi = interface_bbox(own)
     olo, ohi = interface_bbox(other)
-    mid_own, mid_other = (lo + hi) / 2, (olo + ohi) / 2
-    blo, bhi = group_bbox(drafts)
-    direction = mid_own - (blo + bhi) / 2
-    direction = gap * direction / np.linalg.norm(direction)
-    delta = mid_other - (mid_own + direction)
+    point_own, point_other = (lo + hi) / 2, (olo + ohi) / 2
+    if alignment == "top":
+        point_own[1], point_other[1] = hi[1], ohi[1]
+    elif alignment == "bottom":
+        point_own[1], point_other[1] = lo[1], olo[1]
+    elif alignment == "right":
+        point_own[0], point_other[0] = lo[0], olo[0]
+    elif alignment == "left":
+        point_own[0], point_other[0] = hi[0], ohi[0]
+    elif alignment != "center":
+        raise ValueError(f"unknown alignment {alignment!r}")
+    if gap_dir is None:
+        blo, bhi = group_bbox(drafts)
+        gap_dir = (lo + hi) / 2 - (blo + bhi) / 2
+    gap_dir = np.asarray(gap_dir, dtype=float)
+    delta = point_other - (point_own + gap * gap_dir / np.linalg.norm(gap_dir))
     for d in drafts:
         d.translate_by(delta)
 
 
-#: a stitch while drafting: two (draft, seg) sides, resolved to edge indices
-#: only at assembly (:func:`resolve`), since later cuts renumber the edges
-Seam = tuple[tuple[Draft, Seg], tuple[Draft, Seg]]
+#: a stitch while drafting: two (draft, seg) sides and the right/wrong flag,
+#: resolved to edge indices only at assembly (:func:`resolve`), since later cuts
+#: renumber the edges
+Seam = tuple
 
 
 @dataclass
-class Bottom:
-    """A drafted skirt: front and back panels, the waist interface a waistband (or
-    the garment's top) joins, the seams between its panels, and its length and rise."""
+class Part:
+    """A built component: its drafts, named interfaces, the seams inside it, and
+    GarmentCode's ``length()`` and (for bottoms) ``get_rise()``."""
 
-    front: Draft
-    back: Draft
-    top: Interface
-    stitches: list[Seam]
-    length: float
-    rise: float
+    drafts: list[Draft]
+    interfaces: dict[str, Interface]
+    stitches: list[Seam] = field(default_factory=list)
+    length: float = 0.0
+    rise: float | None = None
+
+    def translate_by(self, delta) -> Part:
+        for d in self.drafts:
+            d.translate_by(delta)
+        return self
+
+    def rotate_by(self, rotation: Rotation) -> Part:
+        for d in self.drafts:
+            d.rotate_by(rotation)
+        return self
+
+    def mirror(self) -> Part:
+        for d in self.drafts:
+            d.mirror()
+        return self
+
+    def bbox3d(self) -> tuple[np.ndarray, np.ndarray]:
+        return group_bbox(self.drafts)
+
+    def set_label(self, label: str) -> None:
+        """Label the panels that have no label yet."""
+        for d in self.drafts:
+            if not d.label:
+                d.label = label
+
+    # the old skirt API
+    @property
+    def top(self) -> Interface:
+        return self.interfaces["top"]
 
     @property
-    def drafts(self) -> list[Draft]:
-        return [self.front, self.back]
+    def front(self) -> Draft:
+        return self.drafts[0]
+
+    @property
+    def back(self) -> Draft:
+        return self.drafts[1]
 
 
-def stitch(a: tuple[Draft, Seg], b: tuple[Draft, Seg]) -> Seam:
-    return (a, b)
+def Bottom(front, back, top, stitches, length, rise) -> Part:  # noqa: N802
+    """A two-panel skirt (the form the first skirts were written in)."""
+    return Part([front, back], {"top": as_interface(top)}, list(stitches), length, rise)
+
+
+def stitch(a: tuple[Draft, Seg], b: tuple[Draft, Seg], right_wrong: bool = False) -> Seam:
+    return (a, b, right_wrong) if right_wrong else (a, b)
 
 
 def resolve(seam: Seam) -> Stitch:
     """The stitch of two drafted edges, by their final edge indices."""
-    (da, sa), (db, sb) = seam
-    return Stitch(StitchSide(da.name, da.index(sa)), StitchSide(db.name, db.index(sb)))
+    (da, sa), (db, sb) = seam[0], seam[1]
+    right_wrong = bool(seam[2]) if len(seam) > 2 else False
+    return Stitch(StitchSide(da.name, da.index(sa)), StitchSide(db.name, db.index(sb)), right_wrong)
 
 
-def stitch_interfaces(one: Interface, two: Interface) -> list[Seam]:
+def stitch_interfaces(one, two) -> list[Seam]:
     """Edge i of ``one`` to edge i of ``two`` (same edge counts in all our cases)."""
     if len(one) != len(two):
         raise ValueError(f"interfaces of {len(one)} and {len(two)} edges cannot be paired")
     return [stitch(a, b) for a, b in zip(one, two, strict=True)]
 
 
-def split_by_length(seg: Seg, cuts) -> list[Seg]:
-    """``seg`` (a line or an arc) cut at the given shares of its length."""
-    bounds = [0.0, *(float(c) for c in cuts), 1.0]
-    pts = [seg.start] + [seg.at(t) for t in bounds[1:-1]] + [seg.end]
-    if seg.arc is None:
-        return [line(pts[i], pts[i + 1]) for i in range(len(bounds) - 1)]
-    sweep = abs(seg.geometry().sweep)
-    radius, _, right = seg.arc
+def _matching(one: Interface, two: Interface, tol: float = 0.05) -> bool:
+    return len(one) == len(two) and np.allclose(
+        one.projecting_fractions(), two.projecting_fractions(), atol=tol
+    )
+
+
+def _split_to_fractions(inter: Interface, targets, tol: float) -> None:
+    """Insert vertices into ``inter`` so that its projecting fractions include
+    every boundary of ``targets`` (GarmentCode's ``_match_to_fractions``): walk
+    both fraction lists, and where a target boundary falls inside an edge, split
+    that edge by length there (in the panel, and in the interface in the
+    interface's direction)."""
+    i = j = 0
+    covered, covered_target = 0.0, 0.0
+    fractions = inter.projecting_fractions()
+    while i < len(inter) and j < len(targets):
+        nxt = min(covered + fractions[i], 1.0)
+        nxt_target = min(covered_target + targets[j], 1.0)
+        if abs(nxt - nxt_target) < tol:
+            i, j = i + 1, j + 1
+            covered, covered_target = nxt, nxt_target
+        elif nxt < nxt_target:
+            i += 1
+            covered = nxt
+        else:
+            share = (fractions[i] - (nxt - nxt_target)) / fractions[i]
+            draft, seg = inter.items[i]
+            if inter.flip[i]:
+                share = 1 - share
+            pieces = subdivide_len(seg, [share, 1 - share])
+            for piece in pieces:
+                piece.label = seg.label
+            draft.substitute(seg, pieces)
+            if inter.flip[i]:
+                pieces = pieces[::-1]
+            inter.substitute(i, pieces, draft)
+            fractions = inter.projecting_fractions()
+            covered += fractions[i]
+            covered_target = nxt_target
+            i, j = i + 1, j + 1
+    if j != len(targets):
+        names = sorted({d.name for d in inter.drafts})
+        raise GarmentError(f"rejected: stitch projection onto {', '.join(names)} failed")
+
+
+def connect(one, two) -> list[Seam]:
+    """Stitch two interfaces edge to edge (GarmentCode's ``StitchingRule``).
+
+    When they differ in edge count, or their projecting fractions differ by
+    more than 0.05, each side is split at the other's fractions (taken before
+    either is split), with a tolerance of min(0.01, half the smallest
+    fraction). Edges are then paired in order; a pair is ``right_wrong`` when
+    either side asks for it."""
+    one, two = as_interface(one), as_interface(two)
+    if not _matching(one, two):
+        f1, f2 = one.projecting_fractions(), two.projecting_fractions()
+        tol = min(1e-2, min(f1.min(), f2.min()) / 2)
+        _split_to_fractions(one, f2, tol)
+        _split_to_fractions(two, f1, tol)
     return [
-        Seg(pts[i], pts[i + 1], (radius, sweep * (bounds[i + 1] - bounds[i]) > math.pi, right))
-        for i in range(len(bounds) - 1)
+        stitch(one.items[k], two.items[k], one.right_wrong[k] or two.right_wrong[k])
+        for k in range(min(len(one), len(two)))
     ]
 
 
-def join_waist(band_bottom: Interface, skirt_top: Interface) -> list[Seam]:
-    """Stitch a band's bottom to a skirt's top, panel by panel (front to front,
-    back to back, in order). Where the skirt's side is in several pieces (the
-    gaps between waist darts), the band's straight edge is split into as many
-    pieces, with the same shares of its length, and pieces are paired in their
-    order along the body's x axis (GarmentCode splits the longer side the same
-    way, since its files cannot hold a T-junction)."""
-    stitches = []
-    for draft, seg in band_bottom:
-        side = "front" if draft.name.endswith("front") else "back"
-        pieces = [(d, s) for d, s in skirt_top if d.name.endswith(side)]
-        if len(pieces) == 1:
-            stitches.append(stitch((draft, seg), pieces[0]))
-            continue
-        if seg.quad is not None:
-            raise GarmentError("not implemented: splitting a Bezier waistband edge")
-        direction = 1.0 if seg.end[0] > seg.start[0] else -1.0
-        pieces.sort(key=lambda p: direction * float(p[0].to_3d((p[1].start + p[1].end) / 2)[0, 0]))
-        lengths = np.array([s.length() for _, s in pieces])
-        new = split_by_length(seg, np.cumsum(lengths)[:-1] / lengths.sum())
-        draft.substitute(seg, new)
-        stitches += [stitch((draft, n), p) for n, p in zip(new, pieces, strict=True)]
-    return stitches
+def subdivide_len(seg: Seg, fractions) -> list[Seg]:
+    """``seg`` cut into pieces with the given shares of its length (GarmentCode's
+    ``subdivide_len``); the pieces share their inner end points, the first
+    starts at ``seg.start`` and the last ends at ``seg.end`` (the same arrays).
+    Pieces carry no label."""
+    fractions = [abs(float(f)) for f in fractions]
+    if abs(sum(fractions) - 1.0) >= 1e-4:
+        raise ValueError(f"subdivision shares sum to {sum(fractions)}, not 1")
+    bounds = np.concatenate([[0.0], np.cumsum(fractions)])
+    bounds[-1] = 1.0
+    if seg.arc is not None:
+        g = seg.geometry()
+        radius, _, right = seg.arc
+        pts = [seg.start] + [g.point(t) for t in bounds[1:-1]] + [seg.end]
+        pieces = [
+            Seg(pts[k], pts[k + 1], (radius, abs(g.sweep) * fractions[k] > math.pi, right))
+            for k in range(len(fractions))
+        ]
+    elif seg.is_curve:
+        ts = param_at_lengths(seg, bounds)
+        cp = seg.controls()
+        pieces = [
+            bezier_from_points(crop_bezier(cp, ts[k], ts[k + 1])) for k in range(len(fractions))
+        ]
+        pieces[0].start = seg.start
+        for k in range(1, len(pieces)):
+            pieces[k].start = pieces[k - 1].end
+        pieces[-1].end = seg.end
+    else:
+        d = seg.end - seg.start
+        pts = [seg.start] + [seg.start + t * d for t in bounds[1:-1]] + [seg.end]
+        pieces = [line(pts[k], pts[k + 1]) for k in range(len(fractions))]
+    return pieces
 
 
 def panel_order(panels: dict[str, Panel], tolerance: float = 10.0) -> list[str]:

@@ -41,68 +41,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize
 
-from aipparel.garments.builder.draft import Bottom, Draft, Seg, lerp, line, stitch
+from aipparel.garments.builder.circle_skirt import waist_parts
+from aipparel.garments.builder.draft import Bottom, Draft, Interface, Seg, lerp, line, stitch
 from aipparel.garments.builder.errors import GarmentError
-
-
-def _to_rel(start, end, vec) -> np.ndarray:
-    """A vector in the edge-relative frame (u along the edge, v along (-dy, dx))."""
-    d = np.asarray(end, dtype=float) - np.asarray(start, dtype=float)
-    dd = float(d @ d)
-    return np.array([vec @ d / dd, vec @ np.array([-d[1], d[0]]) / dd])
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    n = math.hypot(v[0], v[1])
-    return v / n if n > 0 else v
-
-
-def curve_from_tangents(start, end, tan0=None, tan1=None, guess=(0.5, 0.0)) -> Seg:
-    """A quadratic from ``start`` to ``end`` whose end tangents match the targets."""
-    t0 = None if tan0 is None else _unit(_to_rel(start, end, np.asarray(tan0, dtype=float)))
-    t1 = None if tan1 is None else _unit(_to_rel(start, end, np.asarray(tan1, dtype=float)))
-
-    def cost(cp: np.ndarray) -> float:
-        out = 0.0
-        if t0 is not None:
-            out += float(np.sum((_unit(cp) - t0) ** 2))
-        if t1 is not None:
-            out += float(np.sum((_unit(np.array([1.0, 0.0]) - cp) - t1) ** 2))
-        return out
-
-    cp = minimize(cost, np.asarray(guess, dtype=float)).x
-    return Seg(np.asarray(start, dtype=float), np.asarray(end, dtype=float), quad=(cp[0], cp[1]))
-
-
-def _crop_quad(seg: Seg, a: float, b: float) -> Seg:
-    """The part of a quadratic between parameters a < b (blossoming)."""
-    p0, p1, p2 = seg.controls()
-    start, end = seg.at(a), seg.at(b)
-    mid = (1 - a) * (1 - b) * p0 + ((1 - a) * b + a * (1 - b)) * p1 + a * b * p2
-    u, v = _to_rel(start, end, mid - start)
-    return Seg(start, end, quad=(float(u), float(v)))
-
-
-def subdivide_len(seg: Seg, fractions: list[float]) -> list[Seg]:
-    """Split ``seg`` into pieces with the given shares of its length."""
-    bounds = np.cumsum([0.0, *fractions])
-    bounds[-1] = 1.0
-    if seg.quad is None:
-        pts = [seg.start + f * (seg.end - seg.start) for f in bounds]
-        pts[0], pts[-1] = seg.start, seg.end
-        return [line(pts[i], pts[i + 1]) for i in range(len(fractions))]
-    t = np.linspace(0.0, 1.0, 4001)
-    p = seg.at(t)
-    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
-    ts = np.interp(bounds * s[-1], s, t)
-    ts[0], ts[-1] = 0.0, 1.0
-    pieces = [_crop_quad(seg, ts[i], ts[i + 1]) for i in range(len(fractions))]
-    pieces[0].start, pieces[-1].end = seg.start, seg.end
-    for i in range(1, len(pieces)):
-        pieces[i].start = pieces[i - 1].end
-    return pieces
+from aipparel.garments.builder.operators import curve_from_tangents, subdivide_len
 
 
 def cut_into_line(seg: Seg, width: float, depth: float, offset: float, right: bool = True):
@@ -236,11 +179,20 @@ def fitted_panel(
     return FittedPanel(draft, right, left, tops, darts)
 
 
-def build_pencil_skirt(body: dict, design: dict) -> Bottom:
+def _top_parts(body: dict, f: Draft, front: list[Seg], b: Draft, back: list[Seg]):
+    """The waist interfaces in GarmentCode's order: the front's pieces flagged as
+    running against the interface, then the back's in reverse order and
+    direction; ruffled to project onto the body's front and back waist."""
+    one, two = waist_parts(body, (f, front), (b, back))
+    return one.flip_edges(), two.reverse(with_edge_dir_reverse=True)
+
+
+def build_pencil_skirt(body: dict, design: dict, rise: float | None = None) -> Bottom:
+    """``rise`` overrides the design's (MetaGarment passes 1 under a fitted top)."""
     p = design["pencil-skirt"]
     if p["style_side_cut"] is not None:
         raise GarmentError(f"not implemented: pencil-skirt.style_side_cut={p['style_side_cut']}")
-    rise = p["rise"]
+    rise = p["rise"] if rise is None else rise
     waist = lerp(body["hips"], body["waist"], rise)
     back_waist = lerp(body["hip_back_width"], body["waist_back_width"], rise)
     hips_depth = rise * body["hips_line"]
@@ -289,7 +241,9 @@ def build_pencil_skirt(body: dict, design: dict) -> Bottom:
     return Bottom(
         f,
         b,
-        top=[(f, s) for s in front.top] + [(b, s) for s in back.top],
+        # GarmentCode's order: the front's pieces flagged as running against the
+        # interface, then the back's in reverse order and direction
+        top=Interface.join(*_top_parts(body, f, front.top, b, back.top)),
         stitches=stitches,
         length=float(hi[1] - lo[1]),
         rise=rise,

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aipparel.garments.builder.circle_skirt import arc_panel_from_widths
+from aipparel.garments.builder.circle_skirt import arc_panel_from_widths, waist_interface
 from aipparel.garments.builder.draft import Draft, Interface, Seam, lerp, line, stitch_interfaces
 
 
@@ -117,7 +117,7 @@ def build_band(kind: str, body: dict, design: dict, rise: float) -> Band:
     return Band(
         front,
         back,
-        top=[(front, fs["top"]), (back, bs["top"])],
-        bottom=[(front, fs["bottom"]), (back, bs["bottom"])],
+        top=waist_interface(body, (front, fs["top"]), (back, bs["top"]), flip=True),
+        bottom=waist_interface(body, (front, fs["bottom"]), (back, bs["bottom"])),
         stitches=stitches,
     )

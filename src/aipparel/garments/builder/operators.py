@@ -1,0 +1,217 @@
+"""Operations on drafted edges that several garments share.
+
+- :func:`curve_from_tangents`: a quadratic between two points whose end tangents
+  come as close as possible to given directions (GarmentCode fits the control
+  point by minimising the squared tangent differences from a starting guess;
+  so do we, with scipy's BFGS).
+- :func:`subdivide_len` / :func:`subdivide_param`: cut an edge by shares of its
+  length or of its curve parameter.
+- :func:`cut_into_edge`: insert a shape (a dart, a slit, a godet's opening) into
+  an edge. The shape's chord (first start -> last end) is laid along the edge so
+  that its two ends lie on the edge, symmetric about the point ``offset`` cm
+  from the edge's start (by length), on the requested side of the edge
+  (``right`` of start -> end, y up). Where an end falls within ``tol`` (in curve
+  parameter) of the edge's own end, the edge's end point is used instead and no
+  leftover piece is made there.
+- :func:`dart_shape` / :func:`add_dart`: the triangular dart and its insertion,
+  with the seam that closes it (the dart's two sides stitched together).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.optimize import least_squares, minimize
+
+from aipparel.garments.builder.draft import (
+    Draft,
+    Seg,
+    bezier_from_points,
+    crop_bezier,
+    line,
+    param_at_lengths,
+    stitch,
+    subdivide_len,
+)
+from aipparel.garments.builder.errors import GarmentError
+
+
+def to_rel(start, end, vec) -> np.ndarray:
+    """A vector in the edge-relative frame (u along the edge, v along (-dy, dx))."""
+    d = np.asarray(end, dtype=float) - np.asarray(start, dtype=float)
+    dd = float(d @ d)
+    return np.array([vec @ d / dd, vec @ np.array([-d[1], d[0]]) / dd])
+
+
+def unit(v: np.ndarray) -> np.ndarray:
+    n = math.hypot(v[0], v[1])
+    return v / n if n > 0 else v
+
+
+def curve_from_tangents(start, end, tan0=None, tan1=None, guess=(0.5, 0.0)) -> Seg:
+    """A quadratic from ``start`` to ``end`` whose end tangents match the targets."""
+    t0 = None if tan0 is None else unit(to_rel(start, end, np.asarray(tan0, dtype=float)))
+    t1 = None if tan1 is None else unit(to_rel(start, end, np.asarray(tan1, dtype=float)))
+
+    def cost(cp: np.ndarray) -> float:
+        out = 0.0
+        if t0 is not None:
+            out += float(np.sum((unit(cp) - t0) ** 2))
+        if t1 is not None:
+            out += float(np.sum((unit(np.array([1.0, 0.0]) - cp) - t1) ** 2))
+        return out
+
+    cp = minimize(cost, np.asarray(guess, dtype=float)).x
+    return Seg(np.asarray(start, dtype=float), np.asarray(end, dtype=float), quad=(cp[0], cp[1]))
+
+
+def subdivide_param(seg: Seg, fractions) -> list[Seg]:
+    """``seg`` cut at shares of its curve parameter (by length for lines and arcs)."""
+    if not seg.is_curve:
+        return subdivide_len(seg, fractions)
+    bounds = np.concatenate([[0.0], np.cumsum([abs(float(f)) for f in fractions])])
+    bounds[-1] = 1.0
+    cp = seg.controls()
+    pieces = [
+        bezier_from_points(crop_bezier(cp, bounds[k], bounds[k + 1])) for k in range(len(fractions))
+    ]
+    pieces[0].start = seg.start
+    for k in range(1, len(pieces)):
+        pieces[k].start = pieces[k - 1].end
+    pieces[-1].end = seg.end
+    return pieces
+
+
+def _param_at_length(seg: Seg, distance: float) -> float:
+    total = seg.length()
+    share = distance / total
+    if seg.is_curve:
+        return float(param_at_lengths(seg, [min(max(share, 0.0), 1.0)])[0])
+    return share
+
+
+def _piece(seg: Seg, t0: float, t1: float) -> Seg:
+    """The part of ``seg`` between curve parameters t0 < t1."""
+    if t0 <= 0.0 and t1 >= 1.0:
+        return seg.copy()
+    if t0 <= 0.0:
+        return subdivide_param(seg, [t1, 1 - t1])[0]
+    if t1 >= 1.0:
+        return subdivide_param(seg, [t0, 1 - t0])[-1]
+    return subdivide_param(seg, [t0, t1 - t0, 1 - t1])[1]
+
+
+def _reflect(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    d = unit(b - a)
+    rel = points - a
+    along = rel @ d
+    return a + 2 * np.outer(along, d) - rel
+
+
+def cut_into_edge(
+    shape: list[Seg], seg: Seg, offset: float, right: bool = True, tol: float = 1e-2
+) -> tuple[list[Seg], list[Seg], list[Seg]]:
+    """Insert ``shape`` (chained Segs, any position/orientation) into ``seg``.
+
+    Returns (the new edges replacing ``seg``, the inserted shape's edges, the
+    pieces of ``seg`` that remain on the original edge)."""
+    shape = [s.copy() for s in shape]
+    first = shape[0].start.copy()
+    for s in shape:
+        s.start, s.end = s.start - first, s.end - first
+    chord = shape[-1].end - shape[0].start
+    width = float(np.hypot(*chord))
+    total = seg.length()
+    if offset < width / 2 - tol or offset > total - width / 2 + tol:
+        raise GarmentError("rejected: a dart or cut does not fit on its edge")
+    t = _param_at_length(seg, offset)
+    centre = seg.at(t)
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        p1, p2 = seg.at(t + x[0]), seg.at(t - x[1])
+        return np.array(
+            [
+                np.hypot(*(p1 - p2)) - width,
+                np.hypot(*(p1 - centre)) - np.hypot(*(p2 - centre)),
+            ]
+        )
+
+    guess = width / 2 / total
+    if seg.arc is None and not seg.is_curve:
+        ahead = behind = guess
+    else:
+        sol = least_squares(residual, [guess, guess], xtol=1e-14, ftol=1e-14, gtol=1e-14)
+        if not np.all(np.abs(sol.fun) < 1e-2):
+            raise GarmentError("rejected: a dart or cut cannot be placed on its curved edge")
+        ahead, behind = float(sol.x[0]), float(sol.x[1])
+    if t + ahead > 1 + tol or t - behind < -tol:
+        raise GarmentError("rejected: a dart or cut runs past the end of its edge")
+    t_in, t_out = t - behind, t + ahead
+    ins = seg.at(t_in) if t_in > tol else seg.start
+    fin = seg.at(t_out) if t_out < 1 - tol else seg.end
+
+    # turn the shape so that its chord runs along ins -> fin, then move it there
+    along = fin - ins
+    angle = math.atan2(along[1], along[0]) - math.atan2(chord[1], chord[0])
+    c, s_ = math.cos(angle), math.sin(angle)
+    turn = np.array([[c, -s_], [s_, c]])
+    for s in shape:
+        s.start, s.end = turn @ s.start + ins, turn @ s.end + ins
+    verts = np.array([s.start for s in shape] + [shape[-1].end])
+    mean = verts.mean(axis=0)
+    rel = mean - shape[0].start
+    on_right = np.sign(along[0] * rel[1] - along[1] * rel[0]) == -1
+    if on_right != right:
+        a, b = shape[0].start.copy(), shape[-1].end.copy()
+        for s in shape:
+            s.start, s.end = _reflect(np.vstack([s.start, s.end]), a, b)
+            s.reflect_features()
+    shape[0].start = ins
+    shape[-1].end = fin
+    for k in range(1, len(shape)):
+        shape[k].start = shape[k - 1].end
+
+    new, keep = list(shape), []
+    if ins is not seg.start:
+        head = _piece(seg, 0.0, t_in)
+        head.start, head.end = seg.start, ins
+        new.insert(0, head)
+        keep.append(head)
+    if fin is not seg.end:
+        tail = _piece(seg, t_out, 1.0)
+        tail.start, tail.end = fin, seg.end
+        new.append(tail)
+        keep.append(tail)
+    return new, shape, keep
+
+
+def dart_shape(width: float, side_len: float | None = None, depth: float | None = None):
+    """A triangular dart ``width`` wide, given its side length or its depth."""
+    if depth is None:
+        if side_len is None:
+            raise ValueError("a dart needs a side length or a depth")
+        if width / 2 > side_len:
+            raise GarmentError("rejected: a dart's sides are shorter than half its width")
+        depth = math.sqrt(side_len**2 - (width / 2) ** 2)
+    return [line([0.0, 0.0], [width / 2, -depth]), line([width / 2, -depth], [width, 0.0])]
+
+
+def add_dart(draft: Draft, shape: list[Seg], seg: Seg, offset: float, right: bool = True):
+    """Cut ``shape`` into ``draft``'s ``seg`` and close it: returns (the new edges,
+    the pieces left on the original edge, the seam joining the dart's sides)."""
+    new, sides, keep = cut_into_edge(shape, seg, offset, right)
+    draft.substitute(seg, new)
+    return new, keep, stitch((draft, sides[0]), (draft, sides[1]))
+
+
+__all__ = [
+    "add_dart",
+    "curve_from_tangents",
+    "cut_into_edge",
+    "dart_shape",
+    "subdivide_len",
+    "subdivide_param",
+    "to_rel",
+    "unit",
+]
