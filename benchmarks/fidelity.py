@@ -1,16 +1,16 @@
 """How closely the builder reproduces GarmentCode on the 1,500 reference designs.
 
-Every reference design in the builder's scope (``meta.upper`` null, a
-``meta.bottom`` the builder implements, any ``meta.wb``) is rebuilt on the mean
-body and compared with GarmentCode's own pattern by
-``aipparel.evaluate.compare(pred, gt, "name")``. Per ``meta.bottom`` and per
-``meta.wb`` option it prints: designs, build failures, the share with exactly
-the same set of panel names, the share with the same edge count in every
-panel, the share whose stitches are all reproduced, and the mean Panel L2 and
-Transl L2 (cm) over the patterns with matching panel sets; then how many
-reference designs are out of scope. The last line is one JSON object.
+Every reference design is rebuilt on the mean body and compared with
+GarmentCode's own pattern by ``aipparel.evaluate.compare(pred, gt, "name")``.
+Per ``meta.bottom``, ``meta.upper`` and ``meta.wb`` option, and overall, it
+prints: designs, build failures, the share with exactly the same set of panel
+names, the share with the same edge count in every panel, the share whose
+stitches are all reproduced, and the mean Panel L2 and Transl L2 (cm) over the
+patterns with matching panel sets; then the failure reasons. Shares are over
+all designs of the group (a design that fails to build counts as a miss). The
+last line is one JSON object.
 
-    python benchmarks/fidelity.py [--reference ../shared/reference]
+    python benchmarks/fidelity.py [--reference ../shared/reference] [--workers 2] [--every 1]
 """
 
 from __future__ import annotations
@@ -18,25 +18,17 @@ from __future__ import annotations
 import argparse
 import gzip
 import json
+import multiprocessing
 import sys
 import time
 from collections import defaultdict
 from pathlib import Path
 
 from aipparel.evaluate import compare
-from aipparel.garments.builder import BANDS, BOTTOMS, GarmentError, build
+from aipparel.garments.builder import GarmentError, build
 from aipparel.pattern import from_spec
 
 DEFAULT_REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "reference"
-
-
-def in_scope(design: dict) -> bool:
-    meta = design["meta"]
-    return (
-        meta["upper"]["v"] is None
-        and meta["bottom"]["v"] in BOTTOMS
-        and meta["wb"]["v"] in (*BANDS, None)
-    )
 
 
 def score(record: dict) -> dict:
@@ -44,7 +36,9 @@ def score(record: dict) -> dict:
     try:
         pred = build(record["design"])
     except GarmentError as err:
-        return {"built": False, "reason": err.reason}
+        return {"built": False, "reason": err.reason[:90]}
+    except Exception as err:  # a builder bug: count it, do not stop the run
+        return {"built": False, "reason": f"crash: {type(err).__name__}: {err}"[:90]}
     m = compare(pred, gt, "name")
     same_names = set(pred.panels) == set(gt.panels)
     same_edges = same_names and all(
@@ -94,6 +88,8 @@ def _fmt(v) -> str:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reference", type=Path, default=DEFAULT_REFERENCE)
+    ap.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    ap.add_argument("--every", type=int, default=1, help="score every k-th design only")
     args = ap.parse_args()
     src = args.reference / "garmentcode" / "patterns.jsonl.gz"
     if not src.exists():
@@ -102,37 +98,40 @@ def main() -> int:
     with gzip.open(src, "rt", encoding="utf-8") as fh:
         records = [json.loads(line) for line in fh if line.strip()]
 
+    records = records[:: max(1, args.every)]
     t0 = time.perf_counter()
+    if args.workers > 1:
+        with multiprocessing.Pool(args.workers) as pool:
+            rows = pool.map(score, records, chunksize=4)
+    else:
+        rows = [score(rec) for rec in records]
+    seconds = time.perf_counter() - t0
     by_bottom: dict[str, list] = defaultdict(list)
+    by_upper: dict[str, list] = defaultdict(list)
     by_wb: dict[str, list] = defaultdict(list)
-    everything, failures = [], defaultdict(int)
-    for rec in records:
-        if not in_scope(rec["design"]):
-            continue
-        row = score(rec)
+    failures: dict[str, int] = defaultdict(int)
+    for rec, row in zip(records, rows, strict=True):
         meta = rec["design"]["meta"]
-        by_bottom[meta["bottom"]["v"]].append(row)
+        by_bottom[str(meta["bottom"]["v"])].append(row)
+        by_upper[str(meta["upper"]["v"])].append(row)
         by_wb[str(meta["wb"]["v"])].append(row)
-        everything.append(row)
         if not row["built"]:
             failures[row["reason"]] += 1
-    seconds = time.perf_counter() - t0
+    everything = rows
 
     groups = {f"bottom={k}": summary(v) for k, v in sorted(by_bottom.items())}
+    groups.update({f"upper={k}": summary(v) for k, v in sorted(by_upper.items())})
     groups.update({f"wb={k}": summary(v) for k, v in sorted(by_wb.items())})
     groups["all"] = summary(everything)
     keys = list(groups["all"])
     print(f"{'group':28s} " + " ".join(f"{k[:7]:>7s}" for k in keys))
     for name, g in groups.items():
         print(f"{name:28s} " + " ".join(_fmt(g[k]) for k in keys))
-    out_of_scope = len(records) - len(everything)
-    print(f"out of scope: {out_of_scope} of {len(records)} reference designs")
-    for reason, count in sorted(failures.items()):
+    for reason, count in sorted(failures.items(), key=lambda kv: -kv[1])[:30]:
         print(f"failed ({count}): {reason}")
     print(f"{len(everything)} designs built and compared in {seconds:.2f} s")
     result = {
-        "in_scope": len(everything),
-        "out_of_scope": out_of_scope,
+        "designs": len(everything),
         "groups": groups,
         "failures": dict(failures),
         "seconds": round(seconds, 3),

@@ -249,6 +249,63 @@ def _stderr_console():
     return Console(stderr=True)
 
 
+class SampleFormat(StrEnum):
+    folders = "folders"
+    jsonl = "jsonl"
+
+
+@app.command()
+def sample(
+    num: int = typer.Option(..., "--num", help="how many garments to write"),
+    seed: int = typer.Option(
+        0, "--seed", help="random seed (the same seed gives the same garments)"
+    ),
+    out: Path = typer.Option(..., "--out", help="output folder (folders) or .jsonl file (jsonl)"),
+    fmt: SampleFormat = typer.Option(
+        SampleFormat.folders, "--format", help="folders: GarmentCodeData's layout; jsonl: one file"
+    ),
+    body: Path | None = typer.Option(
+        None, "--body", help="body measurements YAML (GarmentCode's schema); default mean_all"
+    ),
+) -> None:
+    """Sample random designs from GarmentCode's design space and build their
+    sewing patterns; designs the builder refuses are drawn again and counted."""
+    from aipparel.garments.body import BodyError, load_body
+    from aipparel.garments.builder import GarmentError
+    from aipparel.garments.generate import Tally, generate, write_folders, write_jsonl
+
+    if num < 1:
+        _fail(f"--num: must be at least 1, got {num}")
+    if fmt is SampleFormat.jsonl and out.suffix.lower() != ".jsonl":
+        _fail(f"{out}: --format jsonl writes one .jsonl file; give a path ending in .jsonl")
+    if fmt is SampleFormat.folders and out.exists() and not out.is_dir():
+        _fail(f"{out}: exists and is not a folder")
+    measurements = None
+    if body is not None:
+        try:
+            measurements = load_body(body)
+        except BodyError as err:
+            _fail(str(err))
+    tally = Tally()
+    writer = write_folders if fmt is SampleFormat.folders else write_jsonl
+    try:
+        with _ProgressBar("sampling garments") as bar:
+            bar.start(num)
+            count = writer(
+                generate(num, seed, body=measurements, tally=tally), out, progress=bar.advance
+            )
+    except GarmentError as err:
+        _fail(err.reason)
+    except OSError as err:
+        _fail(f"{out}: cannot write: {err.strerror or err}")
+    refused = tally.attempts - tally.accepted
+    typer.echo(
+        f"wrote {count} garments to {out} ({tally.attempts} designs drawn, {refused} refused)"
+    )
+    for reason, n in tally.reasons.most_common():
+        typer.echo(f"  {n:6d}  {n / tally.attempts:6.1%}  {reason}")
+
+
 @app.command()
 def demo(
     out: Path = typer.Option(Path("out/demo"), "--out", help="folder for the outputs"),
@@ -301,6 +358,94 @@ def evaluate(
         typer.echo(format_table(report))
         if out is not None:
             typer.echo(f"wrote {out}")
+
+
+# --- data (the dataset builder) --------------------------------------------------
+
+data_app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help="The GCD-MM-style dataset: build Parquet shards of annotated garments.",
+)
+app.add_typer(data_app, name="data")
+
+
+@data_app.command("build")
+def data_build(
+    num: int | None = typer.Option(
+        None, "--num", help="garments to make (with --designs: at most this many records)"
+    ),
+    seed: int = typer.Option(0, "--seed", help="random seed (the same seed, the same shards)"),
+    out: Path = typer.Option(..., "--out", help="output folder (shards, README.md, build.json)"),
+    workers: int = typer.Option(1, "--workers", help="worker processes"),
+    designs: Path | None = typer.Option(
+        None,
+        "--designs",
+        help="annotate the designs of this .jsonl(.gz) file instead of sampling "
+        '(lines {"id", "design", "specification"?} or bare designs)',
+    ),
+    image_size: int = typer.Option(256, "--image-size", help="square PNG side in pixels"),
+    body: Path | None = typer.Option(
+        None, "--body", help="body measurements YAML (GarmentCode's schema); default mean_all"
+    ),
+    space: Path | None = typer.Option(
+        None, "--space", help="design space YAML to sample (GarmentCode's schema); default its own"
+    ),
+    overwrite: bool = typer.Option(
+        False, "--overwrite", help="replace a build with other settings in --out"
+    ),
+) -> None:
+    """Build the dataset: designs, sewing patterns, captions, edit pairs and front/back
+    pictures, as train/validation/test Parquet shards. Resumes an interrupted build;
+    a finished one with the same arguments is left as it is."""
+    import warnings
+
+    from aipparel.data.dataset import DatasetError, build_dataset
+    from aipparel.garments.body import BodyError, load_body
+    from aipparel.garments.design import DesignError, DesignSpace
+
+    if designs is None and num is None:
+        _fail("--num: give the number of garments to make (or --designs FILE)")
+    design_space = None
+    if space is not None:
+        try:
+            design_space = DesignSpace.load(space)
+        except (OSError, DesignError, ValueError) as err:
+            _fail(f"{space}: cannot read the design space: {err}")
+    measurements = None
+    if body is not None:
+        try:
+            measurements = load_body(body)
+        except BodyError as err:
+            _fail(str(err))
+    warnings.simplefilter("ignore")  # scipy's gimbal-lock notes would break the bar
+    from rich.progress import Progress
+
+    try:
+        with Progress(transient=True, console=_stderr_console()) as bar:
+            task = bar.add_task("building garments", total=None)
+
+            def progress(done: int, total: int) -> None:
+                bar.update(task, completed=done, total=total)
+
+            report = build_dataset(
+                out,
+                num=num,
+                seed=seed,
+                workers=workers,
+                designs=designs,
+                image_size=image_size,
+                body=measurements,
+                space=design_space,
+                overwrite=overwrite,
+                progress=progress,
+            )
+    except DatasetError as err:
+        _fail(str(err), err.code)
+    except OSError as err:
+        _fail(f"{out}: cannot write: {err.strerror or err}")
+    typer.echo(report.summary())
 
 
 def main() -> None:

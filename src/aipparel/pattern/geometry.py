@@ -333,7 +333,7 @@ def panel_outline(panel: Panel, tolerance: float = 0.05) -> np.ndarray:
     return np.vstack(parts)
 
 
-def _edge_area_term(s: np.ndarray, e: np.ndarray, curvature: Curvature | None) -> float:
+def edge_area_term(s: np.ndarray, e: np.ndarray, curvature: Curvature | None) -> float:
     """Integral of (x dy - y dx) along the edge (twice its signed-area contribution)."""
     if curvature is None:
         return float(s[0] * e[1] - e[0] * s[1])
@@ -358,7 +358,7 @@ def panel_signed_area(panel: Panel) -> float:
     total = 0.0
     for edge in panel.edges:
         s, e = edge_ends(panel, edge)
-        total += _edge_area_term(s, e, edge.curvature)
+        total += edge_area_term(s, e, edge.curvature)
     return 0.5 * total
 
 

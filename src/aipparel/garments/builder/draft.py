@@ -30,13 +30,14 @@ and placement come out the same:
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from aipparel.garments.builder.errors import GarmentError
-from aipparel.pattern.geometry import Arc, abs_to_rel, arc_geometry, edge_length
+from aipparel.pattern.geometry import Arc, abs_to_rel, arc_geometry, edge_area_term, edge_length
 from aipparel.pattern.names import panel_label
 from aipparel.pattern.placement import panel_universal_translation
 from aipparel.pattern.spec import Circle, Cubic, Edge, Panel, Quadratic, Stitch, StitchSide
@@ -158,30 +159,15 @@ class Seg:
 
 
 def param_at_lengths(seg: Seg, shares) -> np.ndarray:
-    """Curve parameters at the given shares of a Bezier's length (0 and 1 exact)."""
+    """Curve parameters at the given shares of a Bezier's length (0 and 1 exact),
+    from a table of 4,097 points (about 1e-7 of the length)."""
     shares = np.asarray(shares, dtype=float)
-    t = np.linspace(0.0, 1.0, 2049)
+    t = np.linspace(0.0, 1.0, 4097)
     p = seg.at(t)
     s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
     out = np.interp(shares * s[-1], s, t)
-    # one Newton step on the exact speed sharpens the dense-table estimate
-    total = seg.length()
-    cp = seg.controls()
-    n = len(cp) - 1
-    deriv = n * np.diff(cp, axis=0)
-    for i, (share, ti) in enumerate(zip(shares, out, strict=True)):
-        if share <= 0.0 or share >= 1.0:
-            out[i] = 0.0 if share <= 0.0 else 1.0
-            continue
-        head = crop_bezier(cp, 0.0, ti)
-        have = edge_length(head[0], head[-1], _curvature_of(head))
-        m = n - 1
-        speed_vec = sum(
-            math.comb(m, k) * (1 - ti) ** (m - k) * ti**k * deriv[k] for k in range(m + 1)
-        )
-        speed = float(np.hypot(*speed_vec))
-        if speed > 1e-12:
-            out[i] = min(max(ti + (share * total - have) / speed, 0.0), 1.0)
+    out[shares <= 0.0] = 0.0
+    out[shares >= 1.0] = 1.0
     return out
 
 
@@ -257,6 +243,14 @@ def arc_through(a, b, point) -> Seg:
     return Seg(a, b, (radius, mid_dist > radius, cross < 0))
 
 
+def _euler(rotation: Rotation, degrees: bool) -> np.ndarray:
+    """Intrinsic XYZ angles; at gimbal lock scipy sets the third to zero (as
+    GarmentCode gets it), which is not worth a warning."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        return rotation.as_euler("XYZ", degrees=degrees)
+
+
 @dataclass(eq=False)
 class Draft:
     """A panel being drafted: a closed chain of Segs, a 3D rotation and translation."""
@@ -271,9 +265,8 @@ class Draft:
         return np.vstack([s.points()[:-1] for s in self.segs])
 
     def signed_area(self) -> float:
-        p = self.outline()
-        x, y = p[:, 0], p[:, 1]
-        return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+        """Exact signed area of the loop (> 0 counter-clockwise)."""
+        return 0.5 * sum(edge_area_term(s.start, s.end, s.curvature()) for s in self.segs)
 
     def reverse(self) -> None:
         self.segs.reverse()
@@ -321,7 +314,7 @@ class Draft:
             s.end = np.array([-s.end[0], s.end[1]])
             s.reflect_features()
         self.translation = self.translation * np.array([-1.0, 1.0, 1.0])
-        euler = self.rotation.as_euler("XYZ")
+        euler = _euler(self.rotation, degrees=False)
         euler[1] *= -1
         euler[2] *= -1
         self.rotate_to(Rotation.from_euler("XYZ", euler))
@@ -372,7 +365,7 @@ class Draft:
         edges = [Edge(i, (i + 1) % n, s.curvature(), s.label) for i, s in enumerate(self.segs)]
         rotation = (0.0, 0.0, 0.0)
         if not np.allclose(self.rotation.as_quat(), [0.0, 0.0, 0.0, 1.0], atol=0.0, rtol=0.0):
-            rotation = tuple(float(c) for c in self.rotation.as_euler("XYZ", degrees=True))
+            rotation = tuple(float(c) for c in _euler(self.rotation, degrees=True))
         return Panel(
             self.name,
             tuple(vertices),
