@@ -12,7 +12,8 @@
   from the edge's start (by length), on the requested side of the edge
   (``right`` of start -> end, y up). Where an end falls within ``tol`` (in curve
   parameter) of the edge's own end, the edge's end point is used instead and no
-  leftover piece is made there.
+  leftover piece is made there. The shape keeps its own width, laid from its
+  start point; the remaining piece of the edge begins at the shape's end.
 - :func:`dart_shape` / :func:`add_dart`: the triangular dart and its insertion,
   with the seam that closes it (the dart's two sides stitched together).
 """
@@ -167,20 +168,22 @@ def cut_into_edge(
         for s in shape:
             s.start, s.end = _reflect(np.vstack([s.start, s.end]), a, b)
             s.reflect_features()
-    shape[0].start = ins
-    shape[-1].end = fin
+    # the shape keeps its own width from ``ins``; only an end that snapped to
+    # the edge's end is moved onto it
+    if fin is seg.end:
+        shape[-1].end = seg.end
     for k in range(1, len(shape)):
         shape[k].start = shape[k - 1].end
 
     new, keep = list(shape), []
     if ins is not seg.start:
         head = _piece(seg, 0.0, t_in)
-        head.start, head.end = seg.start, ins
+        head.start, head.end = seg.start, shape[0].start
         new.insert(0, head)
         keep.append(head)
     if fin is not seg.end:
         tail = _piece(seg, t_out, 1.0)
-        tail.start, tail.end = fin, seg.end
+        tail.start, tail.end = shape[-1].end, seg.end
         new.append(tail)
         keep.append(tail)
     return new, shape, keep

@@ -47,14 +47,17 @@ class Band:
     top: Interface
     bottom: Interface
     stitches: list[Seam]
+    height: float
 
     @property
     def drafts(self) -> list[Draft]:
         return [self.front, self.back]
 
     def length(self) -> float:
-        lo, hi = self.front.bbox3d()
-        return float(hi[1] - lo[1])
+        """GarmentCode's band length: that of its first sub-component in name
+        order, the back panel, whose length is its height (a rectangle) or its
+        side seam (an arc strip): the band height either way."""
+        return self.height
 
 
 def _rectangle(name: str, width: float, depth: float) -> tuple[Draft, dict]:
@@ -120,4 +123,5 @@ def build_band(kind: str, body: dict, design: dict, rise: float) -> Band:
         top=waist_interface(body, (front, fs["top"]), (back, bs["top"]), flip=True),
         bottom=waist_interface(body, (front, fs["bottom"]), (back, bs["bottom"])),
         stitches=stitches,
+        height=height,
     )
