@@ -97,17 +97,34 @@ def _values(design: Any) -> dict:
 
 
 def check_design(d: Mapping) -> None:
-    """Raise GarmentError if GarmentCode would refuse the design's combination of parts."""
+    """Raise GarmentError if GarmentCode's sampler would refuse the design's
+    combination of parts (its ``assert_param_combinations``). Garments with an
+    upper part hang from the shoulders and pass; without one:
+
+    - no bottom: an empty pattern (or a lone waistband);
+    - a gathered ``Skirt2`` waist (the bottom, or the base of a godet or tiered
+      skirt) with ``skirt.ruffle > 1`` needs a waistband with no ease;
+    - a flared skirt (``SkirtCircle``, ``AsymmSkirtCircle``, ``SkirtManyPanels``,
+      or a tiered skirt on one of them) that is long (its length parameter
+      above 0.5) or full (``flare-skirt.suns > 0.75``) needs a waistband with no
+      ease and a width above 0.25, or it would slide off.
+    """
     meta = d["meta"]
     upper, wb, bottom = meta["upper"], meta["wb"], meta["bottom"]
-    if upper is None and bottom is None:
-        # GarmentCode: "Empty pattern or singular belt"
+    if upper is not None:
+        return
+    if bottom is None:
         raise GarmentError("rejected: no upper garment and no bottom (empty pattern or belt only)")
-    if bottom in FLARE_SKIRTS and upper is None:
-        band = d["waistband"]
+    band = d["waistband"]
+    base = {"GodetSkirt": d["godet-skirt"]["base"], "SkirtLevels": d["levels-skirt"]["base"]}
+    if "Skirt2" in (bottom, base.get(bottom)) and d["skirt"]["ruffle"] > 1:
+        if wb is None or band["waist"] > 1.0:
+            raise GarmentError("rejected: a gathered Skirt2 waist needs a waistband without ease")
+    levels = bottom == "SkirtLevels"
+    if bottom in FLARE_SKIRTS or (levels and d["levels-skirt"]["base"] in FLARE_SKIRTS):
         loose = wb is None or band["waist"] > 1.0 or band["width"] <= 0.25
-        heavy = d["flare-skirt"]["length"] > 0.5 or d["flare-skirt"]["suns"] > 0.75
-        if loose and heavy:
+        length = d["levels-skirt" if levels else "flare-skirt"]["length"]
+        if loose and (length > 0.5 or d["flare-skirt"]["suns"] > 0.75):
             raise GarmentError(
                 "rejected: a heavy flared skirt without a fitted waistband would slide off"
             )

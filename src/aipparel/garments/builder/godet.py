@@ -41,7 +41,6 @@ import numpy as np
 from aipparel.garments.builder.draft import Draft, Interface, Part, Seam, Seg, connect, line
 from aipparel.garments.builder.errors import GarmentError
 from aipparel.garments.builder.skirt_levels import stackable_skirt
-from aipparel.garments.builder.skirt_paneled import check_ruffled_waist
 
 
 def _insert(name: str, width: float, depth: float) -> tuple[Draft, list[Seg]]:
@@ -151,7 +150,6 @@ def add_godets(
 def build_godet_skirt(body: dict, design: dict, rise: float | None = None) -> Part:
     """GarmentCode's ``GodetSkirt`` on ``body`` (``rise`` overrides the base's)."""
     g = design["godet-skirt"]
-    check_ruffled_waist(design, g["base"])
     base = stackable_skirt(g["base"], body, design, rise=rise, slit=False)
     bottom = base.interfaces["bottom"]
     count = int(g["num_inserts"] / len(bottom))

@@ -53,8 +53,6 @@ from aipparel.garments.builder.draft import (
 from aipparel.garments.builder.errors import GarmentError
 from aipparel.garments.builder.pencil_skirt import build_pencil_skirt
 from aipparel.garments.builder.skirt_paneled import (
-    check_heavy_flare,
-    check_ruffled_waist,
     skirt2_part,
 )
 
@@ -148,9 +146,6 @@ def rotate_group(drafts: list[Draft], rotation: Rotation) -> None:
 def build_skirt_levels(body: dict, design: dict, rise: float | None = None) -> Part:
     """GarmentCode's ``SkirtLevels`` on ``body`` (``rise`` overrides the levels' rise)."""
     p = design["levels-skirt"]
-    check_ruffled_waist(design, p["base"])
-    if p["base"] in FLARE_BASES:
-        check_heavy_flare(design, p["length"])
     n = int(p["num_levels"])
     total = p["length"] * body["_leg_length"]
     base_len = total * p["base_length_frac"]

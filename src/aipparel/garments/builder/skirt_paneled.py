@@ -184,34 +184,8 @@ def skirt2_part(
     return Part([front, back], interfaces, stitches, front.length(), rise)
 
 
-def check_ruffled_waist(design: dict, base: str) -> None:
-    """GarmentCode's sampler refuses gathered ``Skirt2`` waists (the bottom
-    itself, or the base of a godet or tiered skirt) with no upper garment
-    unless a waistband with no ease holds them."""
-    meta = design["meta"]
-    if meta["upper"] is not None or base != "Skirt2":
-        return
-    if design["skirt"]["ruffle"] > 1 and (meta["wb"] is None or design["waistband"]["waist"] > 1):
-        raise GarmentError("rejected: a gathered Skirt2 waist needs a waistband without ease")
-
-
-def check_heavy_flare(design: dict, length: float) -> None:
-    """GarmentCode's sampler refuses long or very full flared skirts that have
-    neither an upper garment nor a fitted waistband of some width."""
-    meta = design["meta"]
-    if meta["upper"] is not None:
-        return
-    band = design["waistband"]
-    loose = meta["wb"] is None or band["waist"] > 1.0 or band["width"] <= 0.25
-    if loose and (length > 0.5 or design["flare-skirt"]["suns"] > 0.75):
-        raise GarmentError(
-            "rejected: a heavy flared skirt without a fitted waistband would slide off"
-        )
-
-
 def build_skirt2(body: dict, design: dict, rise: float | None = None) -> Part:
     """GarmentCode's ``Skirt2`` on ``body`` (``rise`` overrides the design's)."""
-    check_ruffled_waist(design, "Skirt2")
     return skirt2_part(body, design, rise)
 
 
@@ -258,7 +232,6 @@ def _align(normal: np.ndarray, target: np.ndarray) -> Rotation:
 def build_skirt_many_panels(body: dict, design: dict, rise: float | None = None) -> Part:
     """GarmentCode's ``SkirtManyPanels`` on ``body`` (``rise`` overrides the design's)."""
     p = design["flare-skirt"]
-    check_heavy_flare(design, p["length"])
     rise = p["rise"] if rise is None else rise
     waist, hip_depth, _ = eval_rise(body, rise)
     n = int(p["skirt-many-panels"]["n_panels"])
@@ -293,8 +266,6 @@ def build_skirt_many_panels(body: dict, design: dict, rise: float | None = None)
 __all__ = [
     "build_skirt2",
     "build_skirt_many_panels",
-    "check_heavy_flare",
-    "check_ruffled_waist",
     "eval_rise",
     "skirt2_part",
     "skirt_panel",

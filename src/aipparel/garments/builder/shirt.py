@@ -1,0 +1,301 @@
+"""The upper garments ``Shirt`` and ``FittedShirt``: two mirrored bodice halves.
+
+A shirt is a right half and a left half (GarmentCode's ``BodiceHalf``), each a
+front and a back torso panel (:mod:`bodice`: T-shirt panels for ``Shirt``, the
+fitted block for ``FittedShirt``) with, unless it is strapless, a sleeve cut
+into its shoulder corners and a neckline (and collar) cut into its neck
+corners. The left half is built the same way, as a right half named ``left``,
+then mirrored about the body's mid-plane (:meth:`Draft.mirror`).
+
+One half, in order (the order matters: stitches split edges as they are made):
+
+1. Dependent parameters, from the half's torso panels: the armhole's
+   connecting width is ``_armscye_depth * (1 + sleeve.connecting_width)``,
+   at most the front side's top piece less 1 cm; the neck width is
+   ``collar.width`` mapped from [0, 1] onto [neck_w, _base_sleeve_balance - 2]
+   (negative values: from [-1, 0] onto [0, neck_w]); the neckline depths
+   ``fc_depth`` / ``bc_depth`` (times ``_bust_line``) are capped at the centre
+   line's length less the shoulder slope over the panel's top width and 1 cm
+   (kept as the *strapless depths*), then deepened by the slope between the
+   panel's top width and the neck's half width. Sleeves and collars are drafted
+   from these values.
+2. Strapless (``shirt.strapless``, fitted shirts only): no sleeve and no
+   collar; the tops of both panels are lowered. The back's outer corner drops
+   by the connecting width less the shoulder slope over the back's top width
+   minus half the sleeve balance, sliding along the side seam; its centre
+   corner drops by the strapless depth below the lower shoulder end. The front
+   gets the same treatment except that its outer drop is corrected so that its
+   side seam loses exactly as much more than the back's as it was longer.
+   The shoulder edges become the top edges, labelled ``strapless_top``.
+3. Otherwise: the sleeve's front and back armhole shapes are cut into the
+   panels' shoulder corners (:func:`cut_corner.cut_corner`); with a sleeve,
+   its ``in`` interface is stitched to the armhole (front part reversed in
+   order and direction, back part reversed in order) and the sleeve is placed
+   against it, tops aligned, ``-1 - arm_pose_angle / 10`` cm away. The armhole
+   edges are labelled ``<half>_armhole``. Then the collar's front and back
+   neckline shapes are cut into the neck corners (``<half>_collar``); a collar
+   with a ``bottom`` is stitched to the neckline, and a collar's ``front`` /
+   ``back`` pieces join the centre lines. Shoulders are stitched front to back.
+4. The side seams are stitched front to back.
+
+The shirt then stitches the halves' centre lines (front to front, back to
+back) and offers ``bottom``: the right front hem reversed, the left front, the
+left back reversed, the right back (what a waistband or skirt joins). Its
+``length`` is the height of the right back panel.
+
+With ``left.enable_asym`` the left half takes its own ``shirt``, ``collar``
+and ``sleeve`` groups (the shirt's length and neckline depths stay shared) and
+both halves lose their collar components (GarmentCode cannot combine them).
+Labels are given after the stitches were made, to the edges that were cut,
+as GarmentCode does: a piece split off by a later stitch keeps no label.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from aipparel.garments.builder.bodice import Torso, fitted_back, fitted_front, tee_back, tee_front
+from aipparel.garments.builder.cut_corner import cut_corner
+from aipparel.garments.builder.draft import (
+    Draft,
+    Interface,
+    Part,
+    Seam,
+    Seg,
+    connect,
+    lerp,
+    place_by_interface,
+)
+from aipparel.garments.builder.errors import GarmentError
+
+FRONT_Z, BACK_Z = 30.0, -25.0
+
+
+@dataclass
+class Half:
+    """A built bodice half: its drafts, seams, the back torso (for the length),
+    and the interfaces the shirt joins."""
+
+    drafts: list[Draft]
+    seams: list[Seam]
+    back: Torso
+    interfaces: dict[str, Interface] = field(default_factory=dict)
+
+
+def _tan(body: dict) -> float:
+    return math.tan(math.radians(body["_shoulder_incl"]))
+
+
+def dependent_params(body: dict, design: dict, front: Torso, back: Torso) -> dict:
+    """A copy of ``design`` with the sleeve and collar values in cm (step 1)."""
+    d = copy.deepcopy(design)
+    sleeve, collar = d["sleeve"], d["collar"]
+    widest = front.groups["shoulder_corner"][0].length() - 1
+    least = body["_armscye_depth"]
+    sleeve["connecting_width"] = min(least + least * sleeve["connecting_width"], widest)
+
+    w = collar["width"]
+    if w >= 0:
+        width = lerp(body["neck_w"], body["_base_sleeve_balance"] - 2, w)
+    else:
+        width = lerp(0.0, body["neck_w"], 1 + w)
+    collar["width"] = width
+
+    tg = _tan(body)
+    for key, torso in (("f", front), ("b", back)):
+        top = torso.get_width(0)
+        deepest = torso.groups["collar_corner"][1].length() - tg * top - 1
+        strapless = min(collar[f"{key}c_depth"] * body["_bust_line"], deepest)
+        collar[f"{key}_strapless_depth"] = strapless
+        collar[f"{key}c_depth"] = strapless + tg * (top - width / 2)
+    return d
+
+
+def _move(draft: Draft, old: np.ndarray, new) -> None:
+    """Move the panel vertex at ``old`` to ``new`` (every edge end there)."""
+    where = np.array(old, dtype=float)
+    new = np.asarray(new, dtype=float)
+    for s in draft.segs:
+        for end in (s.start, s.end):
+            if np.all(np.abs(end - where) <= 1e-9):
+                end[:] = new
+
+
+def _lower_top(torso: Torso, out_drop: float, in_drop: float, remove: float | None = None):
+    """Lower a panel's top for a strapless design (step 2): the centre corner
+    ``in_drop`` below the lower end of the shoulder, the outer corner
+    ``out_drop`` below it along the side seam; with ``remove``, the outer drop
+    is set so that the side seam loses ``remove`` cm."""
+    top = torso.groups["shoulder"][0]
+    low_y = min(top.start[1], top.end[1])
+    inner, outer = (top.start, top.end) if top.start[1] >= top.end[1] else (top.end, top.start)
+    inner, outer = inner.copy(), outer.copy()
+    side = torso.groups["outside"][-1]
+    below = side.end if np.allclose(side.start, outer, atol=1e-9) else side.start
+    rise = abs(outer[1] - below[1])
+    if remove is not None:
+        sin = rise / side.length()
+        out_drop += (remove - out_drop / sin) * sin
+    run = abs(outer[0] - below[0]) / rise
+    _move(torso.draft, inner, [inner[0], low_y - in_drop])
+    _move(torso.draft, outer, [outer[0] - out_drop * run, low_y - out_drop])
+
+
+def _strapless(body: dict, d: dict, front: Torso, back: Torso) -> None:
+    out_drop = d["sleeve"]["connecting_width"]
+    out_drop -= _tan(body) * (back.get_width(0) - body["_base_sleeve_balance"] / 2)
+    _lower_top(back, out_drop, d["collar"]["b_strapless_depth"])
+    len_back = sum(s.length() for s in back.groups["outside"])
+    len_front = sum(s.length() for s in front.groups["outside"])
+    _lower_top(front, out_drop, d["collar"]["f_strapless_depth"], remove=len_front - len_back)
+    for torso in (front, back):
+        torso.groups["shoulder"][0].label = "strapless_top"
+
+
+def _cut(torso: Torso, shape: list[Seg], corner: str) -> list[Seg]:
+    cut = cut_corner(shape, torso.draft, torso.groups[corner])
+    for old in list(torso.groups[corner]):
+        if id(old) in cut.replaced:
+            torso.replace(old, cut.replaced[id(old)])
+    return cut.inserted
+
+
+def _sleeves(name: str, body: dict, d: dict, front: Torso, back: Torso, half: Half) -> None:
+    try:
+        from aipparel.garments.builder.sleeves import build_sleeve
+    except ImportError:
+        raise GarmentError("not implemented: sleeves (builder/sleeves.py missing)") from None
+    sleeve = build_sleeve(name, body, d, front.get_width, back.get_width)
+    f_arm = _cut(front, sleeve.interfaces["in_front_shape"].segs, "shoulder_corner")
+    b_arm = _cut(back, sleeve.interfaces["in_back_shape"].segs, "shoulder_corner")
+    half.drafts += sleeve.drafts
+    half.seams += sleeve.stitches
+    if not d["sleeve"]["sleeveless"]:
+        armhole = Interface.join(
+            Interface.of(front.draft, f_arm).reverse(with_edge_dir_reverse=True),
+            Interface.of(back.draft, b_arm).reverse(),
+        )
+        half.seams += connect(sleeve.interfaces["in"], armhole)
+        gap = -1 - body["arm_pose_angle"] / 10
+        place_by_interface(
+            sleeve.drafts, sleeve.interfaces["in"], armhole, gap=gap, alignment="top"
+        )
+    for seg in f_arm + b_arm:
+        seg.label = f"{name}_armhole"
+
+
+def _collar(name: str, body: dict, d: dict, front: Torso, back: Torso, half: Half) -> None:
+    try:
+        from aipparel.garments.builder.collars import build_collar
+    except ImportError:
+        raise GarmentError("not implemented: collars (builder/collars.py missing)") from None
+    collar = build_collar(name, body, d)
+    f_neck = _cut(front, collar.interfaces["front_proj"].segs, "collar_corner")
+    b_neck = _cut(back, collar.interfaces["back_proj"].segs, "collar_corner")
+    half.drafts += collar.drafts
+    half.seams += collar.stitches
+    if "bottom" in collar.interfaces:
+        neck = Interface.join(Interface.of(front.draft, f_neck), Interface.of(back.draft, b_neck))
+        half.seams += connect(neck, collar.interfaces["bottom"])
+    for side in ("front", "back"):
+        if side in collar.interfaces:
+            half.interfaces[f"{side}_collar"] = collar.interfaces[side]
+    for seg in f_neck + b_neck:
+        seg.label = f"{name}_collar"
+
+
+def build_half(name: str, body: dict, design: dict, fitted: bool) -> Half:
+    """One bodice half (GarmentCode's ``BodiceHalf``), not yet mirrored."""
+    if fitted:
+        front, back = fitted_front(f"{name}_ftorso", body), fitted_back(f"{name}_btorso", body)
+    else:
+        shirt = design["shirt"]
+        front = tee_front(f"{name}_ftorso", body, shirt)
+        back = tee_back(f"{name}_btorso", body, shirt)
+    front.draft.translate_by([0.0, 0.0, FRONT_Z])
+    back.draft.translate_by([0.0, 0.0, BACK_Z])
+
+    half = Half([front.draft, back.draft], front.seams + back.seams, back)
+    d = dependent_params(body, design, front, back)
+    if d["shirt"]["strapless"] and fitted:
+        _strapless(body, d, front, back)
+    else:
+        _sleeves(name, body, d, front, back, half)
+        _collar(name, body, d, front, back, half)
+        half.seams += connect(
+            Interface.of(front.draft, front.groups["shoulder"]),
+            Interface.of(back.draft, back.groups["shoulder"]),
+        )
+    half.seams += connect(
+        Interface.of(front.draft, front.groups["outside"]),
+        Interface.of(back.draft, back.groups["outside"]),
+    )
+    # the groups have followed the cuts; a collar's centre pieces extend the
+    # centre lines
+    half.interfaces.update(
+        f_bottom=Interface.of(front.draft, front.groups["bottom"], ruffle=front.bottom_ruffle),
+        b_bottom=Interface.of(back.draft, back.groups["bottom"], ruffle=back.bottom_ruffle),
+        front_in=Interface.of(front.draft, front.groups["inside"]),
+        back_in=Interface.of(back.draft, back.groups["inside"]),
+    )
+    for side in ("front", "back"):
+        if f"{side}_collar" in half.interfaces:
+            half.interfaces[f"{side}_in"] = Interface.join(
+                half.interfaces[f"{side}_in"], half.interfaces[f"{side}_collar"]
+            )
+    return half
+
+
+def left_design(design: dict) -> dict:
+    """The design the left half is built from: the shirt's own, or with
+    ``left.enable_asym`` the ``left`` groups (shared length and neckline
+    depths, no collar component)."""
+    if not design["left"]["enable_asym"]:
+        return design
+    d = copy.deepcopy(design)
+    left = d["left"]
+    d["shirt"] = {**left["shirt"], "length": design["shirt"]["length"]}
+    d["collar"] = {
+        **left["collar"],
+        "fc_depth": design["collar"]["fc_depth"],
+        "bc_depth": design["collar"]["bc_depth"],
+        "component": {**design["collar"]["component"], "style": None},
+    }
+    d["sleeve"] = left["sleeve"]
+    return d
+
+
+def build_shirt(body: dict, design: dict, fitted: bool) -> Part:
+    """GarmentCode's ``Shirt`` (``fitted=False``) or ``FittedShirt``: see the
+    module notes. ``design`` in values form, complete."""
+    right_d = design
+    if design["left"]["enable_asym"]:
+        right_d = copy.deepcopy(design)
+        right_d["collar"]["component"]["style"] = None
+    right = build_half("right", body, right_d, fitted)
+    left = build_half("left", body, left_design(design), fitted)
+    for draft in left.drafts:
+        draft.mirror()
+
+    seams = right.seams + left.seams
+    seams += connect(right.interfaces["front_in"], left.interfaces["front_in"])
+    seams += connect(right.interfaces["back_in"], left.interfaces["back_in"])
+    bottom = Interface.join(
+        right.interfaces["f_bottom"].reverse(),
+        left.interfaces["f_bottom"],
+        left.interfaces["b_bottom"].reverse(),
+        right.interfaces["b_bottom"],
+    )
+    return Part(
+        right.drafts + left.drafts,
+        {"bottom": bottom},
+        seams,
+        length=right.back.draft.length(),
+    )
+
+
+__all__ = ["build_half", "build_shirt", "dependent_params", "left_design"]
