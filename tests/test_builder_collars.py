@@ -17,14 +17,10 @@ import pytest
 from aipparel.evaluate import compare
 from aipparel.garments import DesignSpace
 from aipparel.garments.body import make_body
-from aipparel.garments.builder.collars import (
-    adjust_collar_params,
-    build_collar,
-    match_tangents,
-    neckline,
-)
+from aipparel.garments.builder.collars import adjust_collar_params, build_collar, neckline
 from aipparel.garments.builder.draft import cubic
 from aipparel.garments.builder.errors import GarmentError
+from aipparel.garments.builder.operators import curve_match_tangents as match_tangents
 from aipparel.pattern import from_spec
 from aipparel.pattern.geometry import sample_edge
 from aipparel.pattern.spec import Pattern

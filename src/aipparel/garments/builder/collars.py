@@ -82,7 +82,7 @@ Components (``tag`` is the half's name, e.g. ``right``):
   ``(-w, -bc_depth)`` to (0, 0) (the back neckline, controls (0.3, -0.2),
   (0.6, 0.2)), a cubic on to ``(w, -fc_depth)`` (the front one, controls
   (0.3, 0.2), (0.6, -0.2)), each then reshaped to leave and arrive horizontally
-  with the length of its neckline (:func:`match_tangents`); a line up to
+  with the length of its neckline (:func:`operators.curve_match_tangents`); a line up to
   ``(1.2 w, L)`` with ``L = head_l * hood_length + w / 2``, a line across to
   ``(1.2 w - w * hood_depth, L)`` and a quadratic back to the start with
   control (0.2, -0.5). Rotated by -90 degrees about y and moved by
@@ -100,8 +100,6 @@ import copy
 import math
 
 import numpy as np
-from scipy.integrate import quad as integrate
-from scipy.optimize import minimize
 from scipy.spatial.transform import Rotation
 
 from aipparel.garments.builder.circle_skirt import arc_panel
@@ -111,13 +109,13 @@ from aipparel.garments.builder.draft import (
     Part,
     Seg,
     arc,
-    bezier_from_points,
     connect,
     cubic,
     line,
     quad,
 )
 from aipparel.garments.builder.errors import GarmentError
+from aipparel.garments.builder.operators import curve_match_tangents
 
 NECKLINES = (
     "CircleNeckHalf",
@@ -274,73 +272,6 @@ def adjust_collar_params(
 # --------------------------------------------------------------------------- curve tools
 
 
-def _bezier_speed(cp: np.ndarray, t):
-    """Complex first derivative of a cubic with complex control points."""
-    return (
-        3 * (cp[1] - cp[0]) * (1 - t) ** 2
-        + 6 * (cp[2] - cp[1]) * (1 - t) * t
-        + 3 * (cp[3] - cp[2]) * t**2
-    )
-
-
-def _bezier_accel(cp: np.ndarray, t):
-    return 6 * ((1 - t) * (cp[2] - 2 * cp[1] + cp[0]) + t * (cp[3] - 2 * cp[2] + cp[1]))
-
-
-_CURVATURE_SAMPLES = np.linspace(0.0, 1.0, 70)
-
-
-def _tangent_misfit(shift, cp, target_len, direction, tan0, tan1) -> float:
-    """GarmentCode's cost for reshaping a cubic: squared length error, squared
-    distances of the end unit tangents from their targets, the squared largest
-    curvature (70 samples) and a small penalty on moving the end point."""
-    p = np.array(
-        [
-            cp[0],
-            cp[1] + complex(shift[0], shift[1]),
-            cp[2] + complex(shift[2], shift[3]),
-            cp[3] + direction * shift[4],
-        ]
-    )
-    length = integrate(lambda t: abs(_bezier_speed(p, t)), 0.0, 1.0, epsabs=1e-12, limit=1000)[0]
-    d0, d1 = _bezier_speed(p, 0.0), _bezier_speed(p, 1.0)
-    cost = (length - target_len) ** 2
-    cost += abs(d0 / abs(d0) - tan0) ** 2 + abs(d1 / abs(d1) - tan1) ** 2
-    v = _bezier_speed(p, _CURVATURE_SAMPLES)
-    a = _bezier_accel(p, _CURVATURE_SAMPLES)
-    kappa = np.abs(v.real * a.imag - v.imag * a.real) / np.sqrt(v.real**2 + v.imag**2) ** 3
-    return float(cost + np.max(kappa) ** 2 + 0.001 * shift[4] ** 2)
-
-
-def match_tangents(seg: Seg, tan0, tan1, target_len: float) -> Seg:
-    """A cubic reshaped to leave along ``tan0``, arrive along ``tan1`` and be
-    ``target_len`` long (GarmentCode's ``curve_match_tangents``).
-
-    The start stays; both inner control points may move freely and the end may
-    slide along the chord; the cost of :func:`_tangent_misfit` is minimised by
-    L-BFGS-B from no change, as GarmentCode does. That cost is not smooth (a
-    maximum over samples), so where the optimiser stops moves with the last
-    bits of the inputs and with scipy's version: on GarmentCode's 84 reference
-    hoods the fitted end points lie within 0.71 cm of its own (median 0.055 cm)."""
-    if seg.cubic is None:
-        raise GarmentError("not implemented: matching tangents of a curve that is not a cubic")
-    pts = seg.controls()
-    cp = pts[:, 0] + 1j * pts[:, 1]
-    direction = (cp[3] - cp[0]) / abs(cp[3] - cp[0])
-    t0 = complex(*tan0) / math.hypot(*tan0)
-    t1 = complex(*tan1) / math.hypot(*tan1)
-    out = minimize(
-        _tangent_misfit,
-        np.zeros(5),
-        args=(cp, target_len, direction, t0, t1),
-        method="L-BFGS-B",
-    )
-    s = out.x
-    moved = [cp[0], cp[1] + complex(s[0], s[1]), cp[2] + complex(s[2], s[3])]
-    moved.append(cp[3] + direction * s[4])
-    return bezier_from_points(np.array([[z.real, z.imag] for z in moved]))
-
-
 # --------------------------------------------------------------------------- panels
 
 
@@ -370,9 +301,9 @@ def _hood(
     top = head_l * comp["hood_length"] + w / 2
     depth = w * comp["hood_depth"]
     back_in = cubic([-w, -c["bc_depth"]], [0.0, 0.0], (0.3, -0.2), (0.6, 0.2))
-    back = match_tangents(back_in, (1.0, 0.0), (1.0, 0.0), b_len)
+    back = curve_match_tangents(back_in, (1.0, 0.0), (1.0, 0.0), b_len)
     front_in = cubic(back.end, [w, -c["fc_depth"]], (0.3, 0.2), (0.6, -0.2))
-    front = match_tangents(front_in, (1.0, 0.0), (1.0, 0.0), f_len)
+    front = curve_match_tangents(front_in, (1.0, 0.0), (1.0, 0.0), f_len)
     front.start = back.end
     corner, tip = np.array([1.2 * w, top]), np.array([1.2 * w - depth, top])
     rise, across = line(front.end, corner), line(corner, tip)
@@ -503,6 +434,5 @@ __all__ = [
     "NECKLINES",
     "adjust_collar_params",
     "build_collar",
-    "match_tangents",
     "neckline",
 ]

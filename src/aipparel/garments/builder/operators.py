@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.integrate import quad
 from scipy.optimize import least_squares, minimize
 
 from aipparel.garments.builder.draft import (
@@ -208,8 +209,81 @@ def add_dart(draft: Draft, shape: list[Seg], seg: Seg, offset: float, right: boo
     return new, keep, stitch((draft, sides[0]), (draft, sides[1]))
 
 
+# ---- reshaping a cubic to meet end tangents (GarmentCode's curve_match_tangents) ----
+
+
+def _complex(cp: np.ndarray) -> list[complex]:
+    return [complex(p[0], p[1]) for p in cp]
+
+
+def _speed(z: list[complex], t: float) -> complex:
+    s = 1 - t
+    return 3 * (z[1] - z[0]) * s**2 + 6 * (z[2] - z[1]) * s * t + 3 * (z[3] - z[2]) * t**2
+
+
+def cubic_length(cp: np.ndarray) -> float:
+    """A cubic's length from its 4 absolute control points, by adaptive
+    quadrature of the speed (absolute error 1e-12), the way GarmentCode's curve
+    library measures it; the fit below is sensitive to the last digits."""
+    z = _complex(cp)
+    return quad(lambda t: abs(_speed(z, t)), 0, 1, epsabs=1e-12, limit=1000)[0]
+
+
+def _max_curvature(z: list[complex], samples: int) -> float:
+    t = np.linspace(0, 1, samples)
+    s = 1 - t
+    d1 = 3 * (z[1] - z[0]) * s**2 + 6 * (z[2] - z[1]) * s * t + 3 * (z[3] - z[2]) * t**2
+    d2 = 6 * (s * (z[2] - 2 * z[1] + z[0]) + t * (z[3] - 2 * z[2] + z[1]))
+    dx, dy, ddx, ddy = d1.real, d1.imag, d2.real, d2.imag
+    kappa = np.abs(dx * ddy - dy * ddx) / np.sqrt(dx * dx + dy * dy) ** 3
+    return float(kappa.max())
+
+
+def curve_match_tangents(seg: Seg, tan0, tan1, target_len: float) -> Seg:
+    """The cubic ``seg`` reshaped to leave along ``tan0``, arrive along ``tan1``
+    and be ``target_len`` long.
+
+    The start stays; both inner control points may move freely and the end may
+    slide along the chord. Minimised by L-BFGS-B from no change, as GarmentCode
+    does: the squared length error, the squared distances of the unit end
+    tangents from their targets, the squared largest curvature over 70 samples
+    and 0.001 times the squared slide. That cost is not smooth (a maximum over
+    samples), so where the optimiser stops moves with the last bits of the
+    inputs: sleeves and hoods reproduce GarmentCode's to about 0.05 cm (median),
+    not exactly."""
+    if seg.cubic is None:
+        raise GarmentError("not implemented: matching tangents of a curve that is not a cubic")
+    cp = seg.controls()
+    chord = (cp[3] - cp[0]) / np.linalg.norm(cp[3] - cp[0])
+    t0 = complex(*(np.asarray(tan0, dtype=float) / np.linalg.norm(tan0)))
+    t1 = complex(*(np.asarray(tan1, dtype=float) / np.linalg.norm(tan1)))
+
+    def moved(x: np.ndarray) -> np.ndarray:
+        out = cp.copy()
+        out[1] = cp[1] + x[0:2]
+        out[2] = cp[2] + x[2:4]
+        out[3] = cp[3] + chord * x[4]
+        return out
+
+    def cost(x: np.ndarray) -> float:
+        p = moved(x)
+        z = _complex(p)
+        d0, d1 = _speed(z, 0.0), _speed(z, 1.0)
+        return (
+            (cubic_length(p) - target_len) ** 2
+            + abs(d0 / abs(d0) - t0) ** 2
+            + abs(d1 / abs(d1) - t1) ** 2
+            + _max_curvature(z, 70) ** 2
+            + 0.001 * x[4] ** 2
+        )
+
+    return bezier_from_points(moved(minimize(cost, np.zeros(5), method="L-BFGS-B").x))
+
+
 __all__ = [
     "add_dart",
+    "cubic_length",
+    "curve_match_tangents",
     "curve_from_tangents",
     "cut_into_edge",
     "dart_shape",

@@ -46,7 +46,7 @@ armholes). The sleeve's side of the seam (its *opening*) is the curve's
 "inverse": a cubic that starts at (incl, c) and runs straight down for the
 corner's chord length, relative controls (0.2, -0.35), (0.5, 0.2), then turned
 clockwise by ``a`` about its start. Its shape is then refined (GarmentCode's
-``curve_match_tangents``, here :func:`_match_tangents`): the inner controls and
+``curve_match_tangents``, here :func:`operators.curve_match_tangents`): the inner controls and
 the far end (along the chord) move to minimise the sum of the squared length
 error (target: the armhole curve's length), the squared differences of the unit
 tangents at the ends from the targets (straight down at the start; at the end
@@ -103,8 +103,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.integrate import quad
-from scipy.optimize import minimize
 from scipy.spatial.transform import Rotation
 
 from aipparel.garments.builder.draft import (
@@ -121,67 +119,12 @@ from aipparel.garments.builder.draft import (
     place_by_interface,
 )
 from aipparel.garments.builder.errors import GarmentError
+from aipparel.garments.builder.operators import cubic_length, curve_match_tangents
 
 MIN_LENGTH = 5.0  # cm: the shortest sleeve body
 STANDING_MARGIN = math.radians(5)  # rest angle above the shoulder slope for a standing shoulder
 ARMHOLE_CURVE = ((0.2, -0.35), (0.5, -0.2))  # the armhole cubic, (0, 0) -> (incl, c)
 OPENING_START = ((0.2, -0.35), (0.5, 0.2))  # the sleeve opening's first guess
-
-
-# ---- cubic Bezier numerics, as GarmentCode's curve library computes them ----
-
-
-def _complex(cp: np.ndarray) -> list[complex]:
-    return [complex(p[0], p[1]) for p in cp]
-
-
-def _speed(z: list[complex], t: float) -> complex:
-    s = 1 - t
-    return 3 * (z[1] - z[0]) * s**2 + 6 * (z[2] - z[1]) * s * t + 3 * (z[3] - z[2]) * t**2
-
-
-def _cubic_length(z: list[complex]) -> float:
-    """Arc length by adaptive quadrature of the speed (absolute error 1e-12)."""
-    return quad(lambda t: abs(_speed(z, t)), 0, 1, epsabs=1e-12, limit=1000)[0]
-
-
-def _max_curvature(z: list[complex], samples: int) -> float:
-    t = np.linspace(0, 1, samples)
-    s = 1 - t
-    d1 = 3 * (z[1] - z[0]) * s**2 + 6 * (z[2] - z[1]) * s * t + 3 * (z[3] - z[2]) * t**2
-    d2 = 6 * (s * (z[2] - 2 * z[1] + z[0]) + t * (z[3] - 2 * z[2] + z[1]))
-    dx, dy, ddx, ddy = d1.real, d1.imag, d2.real, d2.imag
-    kappa = np.abs(dx * ddy - dy * ddx) / np.sqrt(dx * dx + dy * dy) ** 3
-    return float(kappa.max())
-
-
-def _match_tangents(cp: np.ndarray, tan0, tan1, target_len: float) -> np.ndarray:
-    """The cubic ``cp`` (4 absolute points) bent so that its end tangents follow
-    ``tan0`` / ``tan1`` while its length stays ``target_len`` (see the module
-    notes: inner controls free, the end slides along the chord)."""
-    chord = (cp[3] - cp[0]) / np.linalg.norm(cp[3] - cp[0])
-    t0 = complex(*(np.asarray(tan0, dtype=float) / np.linalg.norm(tan0)))
-    t1 = complex(*(np.asarray(tan1, dtype=float) / np.linalg.norm(tan1)))
-
-    def moved(x: np.ndarray) -> np.ndarray:
-        out = cp.copy()
-        out[1] = cp[1] + x[0:2]
-        out[2] = cp[2] + x[2:4]
-        out[3] = cp[3] + chord * x[4]
-        return out
-
-    def cost(x: np.ndarray) -> float:
-        z = _complex(moved(x))
-        d0, d1 = _speed(z, 0.0), _speed(z, 1.0)
-        return (
-            (_cubic_length(z) - target_len) ** 2
-            + abs(d0 / abs(d0) - t0) ** 2
-            + abs(d1 / abs(d1) - t1) ** 2
-            + _max_curvature(z, 70) ** 2
-            + 0.001 * x[4] ** 2
-        )
-
-    return moved(minimize(cost, np.zeros(5), method="L-BFGS-B").x)
 
 
 def _line_crossings(cp: np.ndarray, a: np.ndarray, b: np.ndarray) -> list[float]:
@@ -288,8 +231,8 @@ def sleeve_opening(incl: float, width: float, angle: float, mix: float) -> list[
     chord = (guess.end - top) / np.linalg.norm(guess.end - top)
     down, left = np.array([0.0, -1.0]), np.array([-1.0, 0.0])
     target_end = (1 - mix) * chord + (mix * down if mix > 0 else -mix * left)
-    target_len = _cubic_length(_complex(cubic((0, 0), top, *ARMHOLE_CURVE).controls()))
-    fitted = bezier_from_points(_match_tangents(guess.controls(), down, target_end, target_len))
+    target_len = cubic_length(cubic((0, 0), top, *ARMHOLE_CURVE).controls())
+    fitted = curve_match_tangents(guess, down, target_end, target_len)
     fitted.reverse()
     return [fitted]
 
