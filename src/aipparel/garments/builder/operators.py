@@ -277,7 +277,19 @@ def curve_match_tangents(seg: Seg, tan0, tan1, target_len: float) -> Seg:
             + 0.001 * x[4] ** 2
         )
 
-    return bezier_from_points(moved(minimize(cost, np.zeros(5), method="L-BFGS-B").x))
+    key = (cp.tobytes(), t0, t1, float(target_len))
+    x = _FITS.get(key)
+    if x is None:
+        x = minimize(cost, np.zeros(5), method="L-BFGS-B").x
+        if len(_FITS) >= 512:
+            _FITS.clear()
+        _FITS[key] = x
+    return bezier_from_points(moved(x))
+
+
+#: finished fits by their exact inputs: a garment's left half repeats its right
+#: half's fits (it is built the same way, then mirrored), so each is made once
+_FITS: dict[tuple, np.ndarray] = {}
 
 
 __all__ = [
