@@ -395,6 +395,9 @@ def data_build(
     overwrite: bool = typer.Option(
         False, "--overwrite", help="replace a build with other settings in --out"
     ),
+    block: int = typer.Option(
+        256, "--block", help="designs tried per resumable block (kept in OUT/.work until done)"
+    ),
 ) -> None:
     """Build the dataset: designs, sewing patterns, captions, edit pairs and front/back
     pictures, as train/validation/test Parquet shards. Resumes an interrupted build;
@@ -438,6 +441,7 @@ def data_build(
                 image_size=image_size,
                 body=measurements,
                 space=design_space,
+                block=block,
                 overwrite=overwrite,
                 progress=progress,
             )

@@ -117,7 +117,7 @@ def with_article(phrase: str) -> str:
 
 # --- rules: design values -> traits -----------------------------------------
 
-_NECKLINES = {
+NECKLINES = {
     "CircleNeckHalf": ("round neckline", ("round neckline", "rounded neckline")),
     "CurvyNeckHalf": ("curvy neckline", ("curvy neckline", "wavy curved neckline")),
     "VNeckHalf": ("V-neckline", ("V-neckline", "V-shaped neckline")),
@@ -129,7 +129,7 @@ _NECKLINES = {
         ("sweetheart-curve neckline", "soft S-curve neckline"),
     ),
 }
-_BACKS = {
+BACKS = {
     "CircleNeckHalf": ("round back", ("round back neckline", "rounded back")),
     "CurvyNeckHalf": ("curvy back", ("curvy back neckline", "wavy back")),
     "VNeckHalf": ("V-back", ("V-back", "V-shaped back")),
@@ -143,12 +143,12 @@ _ARMHOLES = {
     "ArmholeAngle": ("angled armholes", ("angled armholes", "slanted armholes")),
     "ArmholeCurve": ("curved armholes", ("curved armholes", "rounded armholes")),
 }
-_CUFFS = {
+CUFFS = {
     "CuffBand": ("band cuffs", ("band cuffs", "straight cuff bands")),
     "CuffSkirt": ("flared cuffs", ("flared cuffs", "frilled cuffs")),
     "CuffBandSkirt": ("banded flared cuffs", ("banded flared cuffs", "cuff bands with a frill")),
 }
-_SKIRT_NOUNS = {
+SKIRT_NOUNS = {
     "SkirtCircle": ("circle skirt", ("circle skirt", "circular skirt")),
     "AsymmSkirtCircle": (
         "asymmetric circle skirt",
@@ -262,12 +262,12 @@ def _neck_traits(side: dict, v: dict, collar_allowed: bool) -> list[Trait]:
     traits: list[Trait] = []
     style = v["collar"]["component"]["style"] if collar_allowed else None
     deep = v["collar"]["fc_depth"] > DEEP_NECK
-    keyword, phrases = _NECKLINES[collar["f_collar"]]
+    keyword, phrases = NECKLINES[collar["f_collar"]]
     if deep:
         keyword, phrases = f"deep {keyword}", tuple(f"deep {p}" for p in phrases)
     traits.append(_t("neck", keyword, *phrases))
     if collar["b_collar"] != collar["f_collar"] or v["collar"]["bc_depth"] > DEEP_NECK:
-        keyword, phrases = _BACKS[collar["b_collar"]]
+        keyword, phrases = BACKS[collar["b_collar"]]
         if v["collar"]["bc_depth"] > DEEP_NECK:
             keyword, phrases = f"low {keyword}", tuple(f"low {p}" for p in phrases)
         traits.append(_t("neck", keyword, *phrases))
@@ -319,14 +319,14 @@ def _sleeve_traits(s: dict) -> tuple[list[Trait], str | None]:
             _t("sleeve", "standing shoulders", "standing shoulders", "raised structured shoulders")
         )
     if s["cuff"]["type"]:
-        keyword, phrases = _CUFFS[s["cuff"]["type"]]
+        keyword, phrases = CUFFS[s["cuff"]["type"]]
         traits.append(_t("sleeve", keyword, *phrases))
     return traits, length
 
 
 def _skirt_traits(v: dict, bottom: str) -> tuple[list[Trait], str]:
     length = band(_bottom_length(v, bottom), SKIRT_LENGTHS)
-    noun_kw, nouns = _SKIRT_NOUNS[bottom]
+    noun_kw, nouns = SKIRT_NOUNS[bottom]
     if bottom == "GodetSkirt" and v["godet-skirt"]["base"] == "PencilSkirt":
         noun_kw, nouns = (
             "pencil godet skirt",
@@ -347,7 +347,8 @@ def _skirt_traits(v: dict, bottom: str) -> tuple[list[Trait], str]:
             ("very full flare", "very full"),
         )[i]
         traits.append(_t("bottom", word, f"{adjective} silhouette", f"{adjective} sweep"))
-        if fs["cut"]["add"]:
+        # GarmentCode cuts the hem of circle skirts only (SkirtManyPanels ignores it)
+        if fs["cut"]["add"] and bottom != "SkirtManyPanels":
             traits.append(_t("bottom", "hem cut-out", "cut-out at the hem", "notched hem opening"))
     if bottom == "AsymmSkirtCircle":
         if fs["asymm"]["front_length"] < HIGH_LOW:
@@ -431,7 +432,7 @@ def _pants_traits(v: dict) -> tuple[list[Trait], str]:
     elif p["flare"] > PANTS_FLARE[1]:
         traits.append(_t("bottom", "flared legs", "flared legs", "bell-bottom flare"))
     if p["cuff"]["type"]:
-        keyword, phrases = _CUFFS[p["cuff"]["type"]]
+        keyword, phrases = CUFFS[p["cuff"]["type"]]
         traits.append(
             _t(
                 "bottom",

@@ -1,0 +1,1098 @@
+"""The GCD-MM-style dataset: one row per garment, written as Parquet shards.
+
+A row (:class:`GarmentSample`) holds a garment's design parameters, its sewing
+pattern, the text of :mod:`aipparel.data.captions` (title, keywords,
+description, occasion), one edit pair of :mod:`aipparel.data.edits` (the rule,
+the forward and reverse instructions, the edited design and pattern), front
+and back pictures (:mod:`aipparel.data.images`) and its split.
+
+How a build works (:func:`build_dataset`):
+
+- **Attempts.** Sampled builds number their attempts 0, 1, 2, ...; attempt k
+  draws its design from a generator seeded by ``(seed, k)`` and everything
+  random after that (the caption's wording, the edit rule) from seeds derived
+  from ``seed`` and the garment's id. An attempt is therefore a pure function of
+  ``(seed, k)``: the worker that runs it and the order in which attempts finish
+  change nothing. A design the builder cannot build yet (or that GarmentCode
+  would reject) is skipped and counted by its reason. With ``designs`` the
+  attempts are the file's records in order, and a record's own specification is
+  used when it has one.
+- **Blocks.** Attempts run in blocks of ``block`` attempts. A finished block is
+  written to ``OUT/.work/`` (its rows as Parquet and its counts as JSON, each
+  written to a temporary name and renamed), so an interrupted build starts again
+  at the first unfinished block. The block in which the ``num``-th garment is
+  made stops there.
+- **Shards.** Once enough blocks are done, the first ``num`` garments in attempt
+  order are split 90/5/5 by a hash of their id (:func:`split_of`) and written to
+  ``OUT/data/{split}-{i:05d}-of-{n:05d}.parquet``, ``shard_rows`` rows a shard.
+  Then the dataset card ``OUT/README.md`` and the manifest ``OUT/build.json``
+  (arguments, counts, each shard's size and SHA-256) are written, and the
+  blocks removed. Nothing in these files depends on time, workers or
+  interruptions, so an interrupted build gives the same bytes as an
+  uninterrupted one, and a second run with the same arguments finds the
+  manifest and its shards intact and does nothing.
+
+Columns (JSON values stored as compact JSON text, so any Parquet reader and
+``datasets.load_dataset("parquet", ...)`` read them as strings): see
+:data:`SCHEMA`.
+"""
+
+from __future__ import annotations
+
+import gzip
+import hashlib
+import json
+import math
+import multiprocessing
+import os
+import random
+import re
+import shutil
+import zlib
+from collections import Counter
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from aipparel.data.captions import caption
+from aipparel.data.images import DEFAULT_SIZE, garment_images
+from aipparel.garments import DesignError, DesignSpace, GarmentError, build, sample
+from aipparel.pattern.errors import SpecError
+from aipparel.pattern.spec import Pattern, from_spec, to_spec
+
+__all__ = [
+    "SCHEMA",
+    "SPLITS",
+    "BuildReport",
+    "DatasetError",
+    "GarmentSample",
+    "build_dataset",
+    "make_sample",
+    "read_dataset",
+    "sampled_id",
+    "split_of",
+    "write_samples",
+]
+
+SPLITS = ("train", "validation", "test")
+FORMAT = 1  # the layout of the output folder and of build.json
+DEFAULT_BLOCK = 256
+DEFAULT_SHARD_ROWS = 1000
+ROW_GROUP = 100
+ID_ALPHABET = "ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789"
+
+SCHEMA = pa.schema(
+    [
+        ("id", pa.string()),
+        ("split", pa.string()),
+        ("source", pa.string()),  # sampled | designs | gcd
+        ("design", pa.string()),  # JSON: the design in the values form
+        ("specification", pa.string()),  # JSON: GarmentCode specification
+        ("title", pa.string()),
+        ("keywords", pa.list_(pa.string())),
+        ("description", pa.string()),
+        ("occasion", pa.string()),
+        ("edit_rule", pa.string()),  # null where the garment has no edit pair
+        ("edit_modification", pa.string()),
+        ("edit_forward", pa.string()),
+        ("edit_reverse", pa.string()),
+        ("edited_design", pa.string()),  # JSON
+        ("edited_specification", pa.string()),  # JSON
+        ("front_png", pa.binary()),
+        ("back_png", pa.binary()),
+    ]
+)
+_JSON_COLUMNS = ("design", "specification", "edited_design", "edited_specification")
+
+
+class DatasetError(ValueError):
+    """Input the dataset builder cannot use; ``str()`` is one line, ``code`` the exit
+    status a command line should give (2: unreadable input or options, 1: an invalid
+    pattern)."""
+
+    def __init__(self, message: str, code: int = 2):
+        self.code = code
+        super().__init__(" ".join(str(message).split()))
+
+
+# --------------------------------------------------------------------------- the row
+
+
+@dataclass(frozen=True)
+class GarmentSample:
+    """One garment of the dataset (built here or read from GarmentCodeData).
+
+    ``design`` is the values form (``{"meta": {"upper": ...}}``) or None where
+    no design parameters are known; ``specification`` the GarmentCode
+    specification dict. The edit fields are None for a garment without an edit
+    pair. ``front_png`` / ``back_png`` are PNG file bytes.
+    """
+
+    id: str
+    split: str
+    source: str
+    design: dict | None
+    specification: dict
+    title: str
+    keywords: tuple[str, ...]
+    description: str
+    occasion: str
+    edit_rule: str | None
+    edit_modification: str | None
+    edit_forward: str | None
+    edit_reverse: str | None
+    edited_design: dict | None
+    edited_specification: dict | None
+    front_png: bytes
+    back_png: bytes
+
+    def pattern(self) -> Pattern:
+        return from_spec(self.specification)
+
+    def edited_pattern(self) -> Pattern | None:
+        return None if self.edited_specification is None else from_spec(self.edited_specification)
+
+    @property
+    def has_edit(self) -> bool:
+        return self.edited_specification is not None and self.edit_forward is not None
+
+    def to_row(self) -> dict:
+        """The Parquet row: JSON columns as compact text."""
+        row = {name: getattr(self, name) for name in SCHEMA.names}
+        for key in _JSON_COLUMNS:
+            row[key] = None if row[key] is None else _dumps(row[key])
+        row["keywords"] = list(self.keywords)
+        return row
+
+    @classmethod
+    def from_row(cls, row: Mapping) -> GarmentSample:
+        values = {name: row.get(name) for name in SCHEMA.names}
+        for key in _JSON_COLUMNS:
+            if values[key] is not None:
+                values[key] = json.loads(values[key])
+        values["keywords"] = tuple(values["keywords"] or ())
+        return cls(**values)
+
+
+def _dumps(value: Any) -> str:
+    return json.dumps(value, separators=(",", ":"), ensure_ascii=False, allow_nan=False)
+
+
+def _digest(*parts: object) -> bytes:
+    return hashlib.sha256("\x1f".join(map(str, parts)).encode("utf-8")).digest()
+
+
+def split_of(garment_id: str) -> str:
+    """train / validation / test, 90/5/5, from a hash of the id (stable forever)."""
+    h = int.from_bytes(hashlib.sha256(garment_id.encode("utf-8")).digest()[:8], "big") % 100
+    return "train" if h < 90 else "validation" if h < 95 else "test"
+
+
+def sampled_id(seed: int, attempt: int) -> str:
+    """``rand_`` + 10 characters, GarmentCode's id shape, from ``(seed, attempt)``."""
+    n = int.from_bytes(_digest("id", seed, attempt)[:8], "big")
+    chars = []
+    for _ in range(10):
+        n, r = divmod(n, len(ID_ALPHABET))
+        chars.append(ID_ALPHABET[r])
+    return "rand_" + "".join(chars)
+
+
+def _sub_seed(seed: int, garment_id: str, what: str) -> int:
+    return int.from_bytes(_digest(what, seed, garment_id)[:8], "big")
+
+
+# --------------------------------------------------------------------------- one garment
+
+
+def _default_editor() -> Callable | None:
+    try:
+        from aipparel.data.edits import make_edit
+    except ImportError:
+        return None
+    return make_edit
+
+
+@dataclass(frozen=True)
+class _Edit:
+    """An edit, whatever the editor calls its fields; ``pattern`` None where the
+    edited design is described but not built (a garment type the builder lacks)."""
+
+    rule: str
+    modification: str
+    edited_design: dict
+    pattern: Pattern | None
+    forward: str
+    reverse: str
+
+
+def _field(pair: Any, *names: str) -> Any:
+    for name in names:
+        if hasattr(pair, name):
+            return getattr(pair, name)
+    raise AttributeError(f"edit pair has none of {names}")
+
+
+def _described_only(values: dict, err: Exception, rng: random.Random) -> _Edit | None:
+    """Where every modification failed only because the builder lacks a garment
+    type, the first one tried is still a valid edit of the design: keep its text
+    and edited design, without an edited pattern."""
+    try:
+        from aipparel.data import edits
+    except ImportError:
+        return None
+    missing = [
+        n for n, why in getattr(err, "reasons", []) if str(why).startswith("not implemented")
+    ]
+    if not missing:
+        return None
+    by_name = {m.name: m for m in edits.MODIFICATIONS}
+    m = by_name.get(missing[0])
+    if m is None:
+        return None
+    forward, reverse = edits.instructions(values, m, rng)
+    return _Edit(m.rule, m.name, edits.apply(values, m), None, forward, reverse)
+
+
+def _edit_of(
+    values: dict, seed: int, gid: str, body, editor, source=None
+) -> tuple[_Edit | None, str | None]:
+    """(an edit, None) or (None, the reason there is none). An edit whose edited
+    pattern could not be built still comes back, with the reason."""
+    if editor is None:
+        return None, "unpaired: aipparel.data.edits is not available"
+    rng = random.Random(_sub_seed(seed, gid, "edit"))
+    try:
+        if editor is _default_editor():
+            # with the source pattern, edits that would change nothing are skipped
+            pair = editor(values, rng, body=body, source_pattern=source)
+        else:
+            pair = editor(values, rng, body=body)
+    except (GarmentError, DesignError, ValueError, LookupError) as err:
+        reason = " ".join(str(getattr(err, "reason", None) or err).split())
+        text_only = (
+            None
+            if editor is not _default_editor()
+            else _described_only(values, err, random.Random(_sub_seed(seed, gid, "edit-text")))
+        )
+        if text_only is not None:
+            return text_only, "not built: the edited garment type is not implemented yet"
+        return None, f"unpaired: {reason.split(':')[0]}"
+    edit = _Edit(
+        rule=str(_field(pair, "rule")),
+        modification=str(_field(pair, "modification")),
+        edited_design=_values_form(_field(pair, "edited_design", "edited")),
+        pattern=_field(pair, "edited_pattern", "pattern"),
+        forward=str(_field(pair, "forward")),
+        reverse=str(_field(pair, "reverse")),
+    )
+    return edit, None
+
+
+def make_sample(
+    design: Any,
+    *,
+    garment_id: str,
+    seed: int = 0,
+    specification: Mapping | None = None,
+    body: Mapping | None = None,
+    image_size: int = DEFAULT_SIZE,
+    source: str = "sampled",
+    editor: Callable | None | str = "default",
+) -> tuple[GarmentSample, str | None]:
+    """One row, and why it has no edit pair (None when it has one).
+
+    ``design`` in any form :class:`DesignSpace` reads. With ``specification``
+    that pattern is used instead of building the design (the reference records
+    carry GarmentCode's own). ``editor``: ``make_edit(design, rng, body=None)``
+    (by default :func:`aipparel.data.edits.make_edit`), or None for no edits.
+    Raises :class:`GarmentError` when the design cannot be built or read.
+    """
+    try:
+        values = DesignSpace.default().to_values(design)
+    except DesignError as err:
+        raise GarmentError(f"invalid design: {err}") from None
+    if specification is not None:
+        try:
+            pattern = from_spec(specification)
+        except SpecError as err:
+            raise GarmentError(f"invalid specification: {err}") from None
+    else:
+        pattern = build(values, body)
+    try:
+        text = caption(values, random.Random(_sub_seed(seed, garment_id, "caption")))
+    except DesignError as err:
+        raise GarmentError(f"invalid design: {err}") from None
+    if editor == "default":
+        editor = _default_editor()
+    pair, unpaired = _edit_of(values, seed, garment_id, body, editor, pattern)
+    images = garment_images(pattern, image_size)
+    row = GarmentSample(
+        id=garment_id,
+        split=split_of(garment_id),
+        source=source,
+        design=values,
+        specification=to_spec(pattern),
+        title=text.title,
+        keywords=tuple(text.keywords),
+        description=text.description,
+        occasion=text.occasion,
+        edit_rule=None if pair is None else pair.rule,
+        edit_modification=None if pair is None else pair.modification,
+        edit_forward=None if pair is None else pair.forward,
+        edit_reverse=None if pair is None else pair.reverse,
+        edited_design=None if pair is None else pair.edited_design,
+        edited_specification=None
+        if pair is None or pair.pattern is None
+        else to_spec(pair.pattern),
+        front_png=images.front,
+        back_png=images.back,
+    )
+    return row, unpaired
+
+
+def _values_form(design: Any) -> dict:
+    return DesignSpace.default().to_values(design)
+
+
+def _reason_key(reason: str) -> str:
+    """A reason with its numbers and names blanked, for counting."""
+    reason = re.sub(r"-?\d+(\.\d+)?", "#", reason)
+    return re.sub(r"panel \S+", "panel *", reason)[:160]
+
+
+def _row_stats(s: GarmentSample) -> dict:
+    pat = s.specification["pattern"]
+    meta = (s.design or {}).get("meta", {})
+    return {
+        "split": s.split,
+        "panels": len(pat["panels"]),
+        "edges": sum(len(p["edges"]) for p in pat["panels"].values()),
+        "stitches": len(pat["stitches"]),
+        "upper": meta.get("upper"),
+        "bottom": meta.get("bottom"),
+        "wb": meta.get("wb"),
+        "title": s.title,
+        "keywords": list(s.keywords),
+        "words": len(s.description.split()),
+        "rule": s.edit_rule,
+        "edited_built": s.edited_specification is not None,
+        "modification": s.edit_modification,
+    }
+
+
+# --------------------------------------------------------------------------- attempts
+
+
+@dataclass(frozen=True)
+class _Job:
+    """What every attempt of one build shares (sent to the workers)."""
+
+    seed: int
+    image_size: int
+    body: dict | None
+    source: str
+    space: DesignSpace | None = None  # sampled builds: the space drawn from
+
+
+def _run_attempt(job: _Job, item: tuple[str, Any, Any]) -> tuple[str, Any, Any]:
+    """('ok', row, (stats, unpaired reason)) or ('skip', reason, None)."""
+    gid, design, spec = item
+    if design is None:  # a sampled attempt: the design is drawn here, from its index
+        space = job.space or DesignSpace.default()
+        design = sample(space, np.random.default_rng([job.seed, int(spec)]))
+        spec = None
+    try:
+        row, unpaired = make_sample(
+            design,
+            garment_id=gid,
+            seed=job.seed,
+            specification=spec,
+            body=job.body,
+            image_size=job.image_size,
+            source=job.source,
+        )
+    except GarmentError as err:
+        return "skip", err.reason, None
+    return "ok", row.to_row(), (_row_stats(row), unpaired)
+
+
+class _Runner:
+    """Runs attempts in this process or in a pool of workers, in order."""
+
+    def __init__(self, job: _Job, workers: int):
+        self.job = job
+        self.pool = None
+        if workers > 1:
+            ctx = multiprocessing.get_context("fork" if os.name == "posix" else "spawn")
+            self.pool = ctx.Pool(workers)
+
+    def map(self, items: list) -> Iterator:
+        if self.pool is None:
+            return (_run_attempt(self.job, it) for it in items)
+        import functools
+
+        return self.pool.imap(functools.partial(_run_attempt, self.job), items, chunksize=4)
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.terminate()
+            self.pool.join()
+
+
+# --------------------------------------------------------------------------- files
+
+
+def _atomic_bytes(path: Path, data: bytes) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
+
+
+def _write_parquet(table: pa.Table, path: Path) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    pq.write_table(
+        table.combine_chunks(),
+        tmp,
+        compression="zstd",
+        row_group_size=ROW_GROUP,
+        write_statistics=False,
+    )
+    os.replace(tmp, path)
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _read_lines(path: Path) -> Iterator[tuple[int, str]]:
+    try:
+        with open(path, "rb") as fh:
+            gz = fh.read(2) == b"\x1f\x8b"
+        with (gzip.open if gz else open)(path, "rt", encoding="utf-8") as fh:
+            yield from enumerate(fh, 1)
+    except FileNotFoundError:
+        raise DatasetError(f"{path}: file not found") from None
+    except IsADirectoryError:
+        raise DatasetError(f"{path}: is a folder, expected a .jsonl or .jsonl.gz file") from None
+    except (OSError, EOFError, UnicodeDecodeError, zlib.error) as err:
+        raise DatasetError(f"{path}: cannot read: {err}") from None
+
+
+def read_designs(path: str | os.PathLike) -> list[tuple[str, Any, Any]]:
+    """(id, design, specification or None) of each line of a JSON Lines file.
+
+    A line is ``{"id", "design", "specification"?}`` (the reference records) or a
+    bare design. Every design is checked against the design space first, so bad
+    input stops the build before it starts, naming the file, line and parameter.
+    """
+    path = Path(path)
+    space = DesignSpace.default()
+    out: list[tuple[str, Any, Any]] = []
+    seen: set[str] = set()
+    for n, line in _read_lines(path):
+        if not line.strip():
+            continue
+        where = f"{path}:{n}"
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError as err:
+            raise DatasetError(f"{where}: invalid JSON at column {err.colno}: {err.msg}") from None
+        if not isinstance(row, dict):
+            raise DatasetError(f"{where}: expected a JSON object, got {type(row).__name__}")
+        design = row["design"] if "design" in row else row
+        gid = (
+            str(row.get("id", f"{_stem(path)}_{n:06d}"))
+            if "design" in row
+            else f"{_stem(path)}_{n:06d}"
+        )
+        if not isinstance(design, dict):
+            raise DatasetError(f"{where}: design: expected an object")
+        errors = space.validate(design)
+        if errors:
+            raise DatasetError(f"{where}: design.{errors[0]}")
+        spec = row.get("specification") if "design" in row else None
+        if spec is not None:
+            try:
+                from_spec(spec)
+            except SpecError as err:
+                raise DatasetError(f"{where}: specification: {err}", code=1) from None
+        if gid in seen:
+            raise DatasetError(f"{where}: id {gid!r} appears twice")
+        seen.add(gid)
+        out.append((gid, design, spec))
+    if not out:
+        raise DatasetError(f"{path}: no designs (the file has no JSON lines)")
+    return out
+
+
+def _stem(path: Path) -> str:
+    name = path.name
+    for suffix in (".jsonl.gz", ".jsonl", ".gz", ".json"):
+        if name.endswith(suffix):
+            return name[: -len(suffix)]
+    return name
+
+
+# --------------------------------------------------------------------------- the build
+
+
+@dataclass
+class BuildReport:
+    """What a build did: rows per split, attempts, skips and unpaired rows by reason."""
+
+    out: Path
+    rows: int
+    splits: dict[str, int]
+    attempts: int
+    skipped: dict[str, int]
+    unpaired: dict[str, int]
+    shards: list[str]
+    up_to_date: bool = False
+    complete: bool = True  # False when max_attempts ran out before ``num`` rows
+    blocks_run: int = 0
+    blocks_reused: int = 0
+    extra: dict = field(default_factory=dict)
+
+    def summary(self) -> str:
+        if self.up_to_date:
+            return f"{self.out}: up to date ({self.rows} garments in {len(self.shards)} shards)"
+        parts = ", ".join(f"{k} {self.splits.get(k, 0)}" for k in SPLITS)
+        skipped = sum(self.skipped.values())
+        line = (
+            f"wrote {self.rows} garments ({parts}) in {len(self.shards)} shards to {self.out}; "
+            f"{skipped} of {self.attempts} attempts skipped"
+        )
+        if self.skipped:
+            top = max(self.skipped.items(), key=lambda kv: kv[1])
+            line += f" (most: {top[1]} {top[0]})"
+        paired = self.rows - sum(self.unpaired.values())
+        line += f"; {paired} with an edit pair"
+        if not self.complete:
+            line += "; stopped at the attempt limit before reaching --num"
+        return line
+
+
+def _check_out(out: Path) -> None:
+    if out.exists() and not out.is_dir():
+        raise DatasetError(f"{out}: exists and is not a folder")
+
+
+def build_dataset(
+    out: str | os.PathLike,
+    num: int | None = None,
+    seed: int = 0,
+    workers: int = 1,
+    designs: str | os.PathLike | None = None,
+    image_size: int = DEFAULT_SIZE,
+    body: Mapping | None = None,
+    space: DesignSpace | None = None,
+    block: int = DEFAULT_BLOCK,
+    shard_rows: int = DEFAULT_SHARD_ROWS,
+    max_attempts: int | None = None,
+    overwrite: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+    _stop_after_blocks: int | None = None,
+) -> BuildReport:
+    """Build (or resume, or find up to date) the dataset in ``out``.
+
+    ``num``: garments wanted (sampled builds; required there), or at most this
+    many records of ``designs`` (default: all). ``max_attempts`` bounds the
+    designs sampled (default ``100 * num``, rounded up to whole blocks).
+    ``space``: the design space sampled (default GarmentCode's).
+    ``progress(done, total)`` is called as garments are made. See the module
+    docstring for the layout and the guarantees.
+    """
+    out = Path(out)
+    _check_out(out)
+    if seed < 0 or seed >= 2**63:
+        raise DatasetError(f"--seed: must be between 0 and 2^63 - 1, got {seed}")
+    if workers < 1:
+        raise DatasetError(f"--workers: must be at least 1, got {workers}")
+    if image_size < 16 or image_size > 4096:
+        raise DatasetError(f"--image-size: must be between 16 and 4096, got {image_size}")
+    if block < 1 or shard_rows < 1:
+        raise DatasetError("block and shard_rows must be at least 1")
+    records = None
+    if designs is not None:
+        records = read_designs(designs)
+        if num is not None:
+            if num < 1:
+                raise DatasetError(f"--num: must be at least 1, got {num}")
+            records = records[:num]
+        total = len(records)
+        max_attempts = total
+        source = "designs"
+        designs_hash = hashlib.sha256(Path(designs).read_bytes()).hexdigest()
+    else:
+        if num is None or num < 1:
+            raise DatasetError(f"--num: must be at least 1, got {num}")
+        total = num
+        if max_attempts is None:
+            max_attempts = 100 * num
+        max_attempts = max(block, math.ceil(max_attempts / block) * block)
+        source = "sampled"
+        designs_hash = None
+    recipe = {
+        "format": FORMAT,
+        "source": source,
+        "seed": seed,
+        "designs_sha256": designs_hash,
+        "image_size": image_size,
+        "body": None if body is None else {k: body[k] for k in sorted(body)},
+        "space_sha256": None
+        if space is None or records is not None
+        else hashlib.sha256(_dumps(space.to_dict()).encode()).hexdigest()[:16],
+        "block": block,
+        "max_attempts": max_attempts,
+        "num": total,  # the last block stops where ``num`` garments exist
+    }
+    args = {**recipe, "shard_rows": shard_rows}
+    manifest_path = out / "build.json"
+    work = out / ".work"
+    if manifest_path.exists() and not overwrite:
+        found = _up_to_date(out, manifest_path, args)
+        if found is not None:
+            if progress:
+                progress(found.rows, found.rows)
+            return found
+    if work.exists():
+        old = _read_json(work / "recipe.json")
+        if old != recipe:
+            if not overwrite:
+                raise DatasetError(
+                    f"{out}: holds an unfinished build with other settings "
+                    f"({_diff(old, recipe)}); give --overwrite to start over"
+                )
+            shutil.rmtree(work)
+    if manifest_path.exists() and not overwrite:
+        old = _read_json(manifest_path).get("args", {})
+        if old != args:
+            raise DatasetError(
+                f"{out}: holds a build with other settings ({_diff(old, args)}); "
+                "give --overwrite to replace it"
+            )
+    work.mkdir(parents=True, exist_ok=True)
+    _atomic_bytes(work / "recipe.json", (_dumps(recipe) + "\n").encode())
+
+    job = _Job(seed, image_size, None if body is None else dict(body), source, space)
+    n_blocks = math.ceil(max_attempts / block)
+    rows_done = 0
+    blocks: list[dict] = []
+    runner = None
+    reused = run = 0
+    try:
+        for b in range(n_blocks):
+            if rows_done >= total:
+                break
+            meta_path = work / f"block-{b:06d}.json"
+            if meta_path.exists() and (work / f"block-{b:06d}.parquet").exists():
+                meta = _read_json(meta_path)
+                reused += 1
+            else:
+                if _stop_after_blocks is not None and run >= _stop_after_blocks:
+                    raise KeyboardInterrupt
+                if runner is None:
+                    runner = _Runner(job, workers)
+                lo, hi = b * block, min((b + 1) * block, max_attempts)
+                if records is not None:
+                    items = records[lo:hi]
+                else:
+                    items = [(sampled_id(seed, k), None, k) for k in range(lo, hi)]
+                meta = _run_block(runner, items, work, b, progress, rows_done, total)
+                run += 1
+            blocks.append(meta)
+            rows_done += meta["rows"]
+            if progress:
+                progress(min(rows_done, total), total)
+    finally:
+        if runner is not None:
+            runner.close()
+    report = _assemble(out, work, blocks, total, args, shard_rows)
+    report.complete = report.rows >= total or records is not None
+    report.blocks_run, report.blocks_reused = run, reused
+    shutil.rmtree(work, ignore_errors=True)
+    return report
+
+
+def _diff(old: Mapping, new: Mapping) -> str:
+    keys = [k for k in new if old.get(k) != new.get(k)]
+    return ", ".join(f"{k} {old.get(k)!r} -> {new.get(k)!r}" for k in keys[:3]) or "unreadable"
+
+
+def _read_json(path: Path) -> dict:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def _run_block(runner: _Runner, items: list, work: Path, b: int, progress, done, total) -> dict:
+    """Run one block's attempts in order; stop early once ``total`` rows exist (only
+    the last block stops early, and where it does depends on the arguments alone)."""
+    rows, stats = [], []
+    skipped: Counter = Counter()
+    attempts = 0
+    for status, value, extra in runner.map(items):
+        attempts += 1
+        if status == "skip":
+            skipped[_reason_key(value)] += 1
+        else:
+            rows.append(value)
+            st, why = extra
+            st["unpaired"] = None if why is None else _reason_key(why)
+            stats.append(st)
+            if progress:
+                progress(min(done + len(rows), total), total)
+        if done + len(rows) >= total:
+            break
+    _write_parquet(pa.Table.from_pylist(rows, schema=SCHEMA), work / f"block-{b:06d}.parquet")
+    meta = {
+        "block": b,
+        "attempts": attempts,
+        "rows": len(rows),
+        "skipped": dict(sorted(skipped.items())),
+        "stats": stats,
+    }
+    _atomic_bytes(work / f"block-{b:06d}.json", (_dumps(meta) + "\n").encode())
+    return meta
+
+
+def _up_to_date(out: Path, manifest_path: Path, args: dict) -> BuildReport | None:
+    m = _read_json(manifest_path)
+    if m.get("args") != args:
+        return None
+    for shard in m.get("shards", []):
+        p = out / shard["path"]
+        if not p.is_file() or p.stat().st_size != shard["bytes"] or _sha256(p) != shard["sha256"]:
+            return None
+    if not (out / "README.md").is_file():
+        return None
+    return BuildReport(
+        out=out,
+        rows=m["rows"],
+        splits=m["splits"],
+        attempts=m["attempts"],
+        skipped=m["skipped"],
+        unpaired=m["unpaired"],
+        shards=[s["path"] for s in m["shards"]],
+        up_to_date=True,
+        complete=m["rows"] >= args["num"] or args["source"] == "designs",
+    )
+
+
+def _assemble(
+    out: Path, work: Path, blocks: list[dict], total: int, args: dict, shard_rows: int
+) -> BuildReport:
+    """The first ``total`` rows of the blocks, in order, as split shards + card + manifest."""
+    # which rows are kept, and the statistics of those
+    stats: list[dict] = []
+    attempts = 0
+    skipped: Counter = Counter()
+    for meta in blocks:
+        stats += meta["stats"][: total - len(stats)]
+        attempts += meta["attempts"]
+        skipped.update(meta["skipped"])
+    counts = Counter(s["split"] for s in stats)
+    n_shards = {k: math.ceil(counts[k] / shard_rows) for k in SPLITS}
+    data = out / "data"
+    data.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    buffers: dict[str, list[pa.Table]] = {k: [] for k in SPLITS}
+    buffered = dict.fromkeys(SPLITS, 0)
+    index = dict.fromkeys(SPLITS, 0)
+
+    def flush(split: str, final: bool) -> None:
+        while buffered[split] >= shard_rows or (final and buffered[split] > 0):
+            table = pa.concat_tables(buffers[split])
+            n = min(shard_rows, table.num_rows)
+            path = data / f"{split}-{index[split]:05d}-of-{n_shards[split]:05d}.parquet"
+            _write_parquet(table.slice(0, n), path)
+            written.append(path)
+            index[split] += 1
+            rest = table.slice(n)
+            buffers[split] = [rest] if rest.num_rows else []
+            buffered[split] = rest.num_rows
+
+    kept = 0
+    for meta in blocks:
+        if kept >= total:
+            break
+        table = pq.read_table(work / f"block-{meta['block']:06d}.parquet", schema=SCHEMA)
+        table = table.slice(0, total - kept)
+        kept += table.num_rows
+        split_col = table.column("split").to_pylist()
+        for split in SPLITS:
+            idx = [i for i, s in enumerate(split_col) if s == split]
+            if idx:
+                buffers[split].append(table.take(pa.array(idx, pa.int64())))
+                buffered[split] += len(idx)
+                flush(split, final=False)
+    for split in SPLITS:
+        flush(split, final=True)
+    keep = {p.name for p in written}
+    for old in data.glob("*.parquet"):  # shards of an earlier, replaced build
+        if old.name not in keep:
+            old.unlink()
+    unpaired = Counter(s["unpaired"] for s in stats if s["unpaired"])
+    shards = [
+        {
+            "path": f"data/{p.name}",
+            "rows": pq.ParquetFile(p).metadata.num_rows,
+            "bytes": p.stat().st_size,
+            "sha256": _sha256(p),
+        }
+        for p in written
+    ]
+    card = dataset_card(stats, attempts, dict(skipped), dict(unpaired), args)
+    _atomic_bytes(out / "README.md", card.encode("utf-8"))
+    manifest = {
+        "format": FORMAT,
+        "args": args,
+        "rows": len(stats),
+        "splits": {k: counts[k] for k in SPLITS},
+        "attempts": attempts,
+        "skipped": dict(sorted(skipped.items())),
+        "unpaired": dict(sorted(unpaired.items())),
+        "shards": shards,
+    }
+    _atomic_bytes(out / "build.json", (json.dumps(manifest, indent=1) + "\n").encode())
+    return BuildReport(
+        out=out,
+        rows=len(stats),
+        splits=manifest["splits"],
+        attempts=attempts,
+        skipped=manifest["skipped"],
+        unpaired=manifest["unpaired"],
+        shards=[s["path"] for s in shards],
+    )
+
+
+# --------------------------------------------------------------------------- the card
+
+IMAGE_NOTE = (
+    "The front and back images stand in for GarmentCodeData's draped renders. "
+    "GarmentCodeData shows each garment simulated on a body; these pictures are the "
+    "pattern's panels placed in 3D by their rotation and translation (before draping), "
+    "projected orthographically from the front and from the back, one flat colour per "
+    "panel, in a fixed {side:g} cm square around the mean body, {size} x {size} px PNG."
+)
+
+COLUMN_DOCS = (
+    ("id", "string", "garment id (`rand_` + 10 characters for sampled garments)"),
+    ("split", "string", "train / validation / test, 90/5/5 from a hash of the id"),
+    ("source", "string", "`sampled`, `designs` (given design file) or `gcd`"),
+    ("design", "string (JSON)", "the design parameters, values form"),
+    ("specification", "string (JSON)", "the sewing pattern, GarmentCode specification"),
+    ("title", "string", "rule-based garment title"),
+    ("keywords", "list of strings", "rule-based keywords"),
+    ("description", "string", "natural-language description"),
+    ("occasion", "string", "an occasion the garment suits"),
+    ("edit_rule", "string or null", "the edit rule family"),
+    ("edit_modification", "string or null", "the modification made (one of the describable edits)"),
+    ("edit_forward", "string or null", "instruction turning the garment into the edited one"),
+    ("edit_reverse", "string or null", "instruction turning the edited garment back"),
+    ("edited_design", "string (JSON) or null", "the edited design parameters"),
+    ("edited_specification", "string (JSON) or null", "the edited sewing pattern"),
+    ("front_png", "binary", "front picture, PNG bytes"),
+    ("back_png", "binary", "back picture, PNG bytes"),
+)
+
+
+def _describe_numbers(name: str, values: list[float]) -> tuple:
+    if not values:
+        return (name, "-", "-", "-", "-")
+    a = np.asarray(values, dtype=float)
+    return (name, f"{a.min():g}", f"{a.mean():.1f}", f"{np.median(a):g}", f"{a.max():g}")
+
+
+def _table(rows: Iterable[tuple], head: tuple[str, ...]) -> list[str]:
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return lines
+
+
+def _top(counter: Counter, n: int) -> list[tuple[str, int]]:
+    return sorted(counter.items(), key=lambda kv: (-kv[1], str(kv[0])))[:n]
+
+
+def dataset_card(
+    stats: list[dict], attempts: int, skipped: dict, unpaired: dict, args: dict
+) -> str:
+    """The README.md of a built dataset: how it was made, counts and statistics.
+
+    Only counts and the build's arguments go in (no times, no paths), so the same
+    build always writes the same card.
+    """
+    from aipparel.data.images import BODY_FRAME
+
+    n = len(stats)
+    splits = Counter(s["split"] for s in stats)
+    present = [k for k in SPLITS if splits[k]]
+    lines = ["---", "configs:", "- config_name: default", "  data_files:"]
+    for k in present:
+        lines += [f"  - split: {k}", f"    path: data/{k}-*"]
+    lines += ["---", "", "# GCD-MM-style garment dataset", ""]
+    if args["source"] == "sampled":
+        how = (
+            f"{n} garments sampled from GarmentCode's design space with seed {args['seed']} "
+            f"(`aipparel data build --num {args['num']} --seed {args['seed']}`)"
+        )
+    else:
+        how = (
+            f"{n} garments annotated from a given design file (sha256 "
+            f"`{str(args['designs_sha256'])[:16]}`, `aipparel data build --designs ...`)"
+        )
+    lines += [
+        f"{how}, each with a sewing pattern, a title, keywords, a description, an "
+        "occasion, an edit pair where one could be made, and front and back pictures. "
+        "Built offline by the `aipparel` package in the manner of GCD-MM (AIpparel, "
+        "CVPR 2025, section 3.1).",
+        "",
+        "## Splits",
+        "",
+        *_table([(k, splits[k]) for k in SPLITS] + [("all", n)], ("split", "garments")),
+        "",
+        "## Images",
+        "",
+        IMAGE_NOTE.format(side=BODY_FRAME[2], size=args["image_size"]),
+        "",
+        "## How the garments were made",
+        "",
+        f"{attempts} designs were tried and {n} kept. A design is skipped when the "
+        "garment builder does not build its garment type yet (`not implemented`) or "
+        "when GarmentCode itself would refuse it (`rejected`).",
+        "",
+    ]
+    if skipped:
+        lines += [*_table(_top(Counter(skipped), 25), ("skipped because", "designs")), ""]
+    parts = Counter((s["upper"] or "-", s["wb"] or "-", s["bottom"] or "-") for s in stats)
+    lines += [
+        "## Statistics",
+        "",
+        "Garment parts (`meta.upper`, `meta.wb`, `meta.bottom`):",
+        "",
+        *_table(
+            [(*k, v) for k, v in _top(parts, 30)], ("upper", "waistband", "bottom", "garments")
+        ),
+        "",
+        "Per pattern:",
+        "",
+        *_table(
+            [
+                _describe_numbers("panels", [s["panels"] for s in stats]),
+                _describe_numbers("edges", [s["edges"] for s in stats]),
+                _describe_numbers("stitches", [s["stitches"] for s in stats]),
+                _describe_numbers("description words", [s["words"] for s in stats]),
+                _describe_numbers("keywords", [len(s["keywords"]) for s in stats]),
+            ],
+            ("per pattern", "min", "mean", "median", "max"),
+        ),
+        "",
+        f"Titles ({len({s['title'] for s in stats})} distinct), the most common:",
+        "",
+        *_table(_top(Counter(s["title"] for s in stats), 12), ("title", "garments")),
+        "",
+        "Keywords, the most common:",
+        "",
+        *_table(
+            _top(Counter(k for s in stats for k in s["keywords"]), 15), ("keyword", "garments")
+        ),
+        "",
+    ]
+    paired = [s for s in stats if s["rule"] is not None]
+    lines += [
+        "## Edit pairs",
+        "",
+        f"{len(paired)} of {n} garments have an edit (rule, forward and reverse "
+        f"instructions, edited design), {sum(s['edited_built'] for s in paired)} of them "
+        "with the edited pattern built, with "
+        f"{len({s['modification'] for s in paired})} distinct modifications.",
+        "",
+    ]
+    if paired:
+        lines += [*_table(_top(Counter(s["rule"] for s in paired), 30), ("rule", "pairs")), ""]
+    if unpaired:
+        lines += [*_table(_top(Counter(unpaired), 15), ("no edit pair because", "garments")), ""]
+    lines += [
+        "## Columns",
+        "",
+        *_table(COLUMN_DOCS, ("column", "type", "what")),
+        "",
+        "## Loading",
+        "",
+        "```python",
+        "import datasets",
+        'ds = datasets.load_dataset("parquet", data_files={"train": "data/train-*.parquet"})',
+        "",
+        "from aipparel.data.dataset import read_dataset",
+        'for garment in read_dataset("."):  # GarmentSample values',
+        "    pattern = garment.pattern()",
+        "```",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- reading and writing
+
+
+def read_dataset(path: str | os.PathLike, split: str | None = None) -> Iterator[GarmentSample]:
+    """The rows of a built dataset folder (or of one shard file), in shard order."""
+    path = Path(path)
+    if path.is_file():
+        files = [path]
+    else:
+        folder = path / "data" if (path / "data").is_dir() else path
+        files = sorted(folder.glob("*.parquet"), key=lambda p: (_split_rank(p.name), p.name))
+        if split is not None:
+            files = [f for f in files if f.name.startswith(f"{split}-")]
+    if not files:
+        raise DatasetError(f"{path}: no Parquet shards found")
+    for f in files:
+        pf = pq.ParquetFile(f)
+        for batch in pf.iter_batches(batch_size=ROW_GROUP):
+            for row in batch.to_pylist():
+                yield GarmentSample.from_row(row)
+
+
+def _split_rank(name: str) -> int:
+    for i, s in enumerate(SPLITS):
+        if name.startswith(f"{s}-"):
+            return i
+    return len(SPLITS)
+
+
+def write_samples(
+    samples: Iterable[GarmentSample], out: str | os.PathLike, shard_rows: int = DEFAULT_SHARD_ROWS
+) -> list[Path]:
+    """Write any samples (e.g. read from GarmentCodeData by :mod:`aipparel.data.gcd`)
+    as split shards ``out/data/{split}-*.parquet`` in the dataset's schema."""
+    out = Path(out)
+    _check_out(out)
+    by_split: dict[str, list[dict]] = {k: [] for k in SPLITS}
+    for s in samples:
+        if s.split not in by_split:
+            raise DatasetError(f"{s.id}: unknown split {s.split!r}")
+        by_split[s.split].append(s.to_row())
+    data = out / "data"
+    data.mkdir(parents=True, exist_ok=True)
+    written = []
+    for split, rows in by_split.items():
+        n = math.ceil(len(rows) / shard_rows)
+        for i in range(n):
+            path = data / f"{split}-{i:05d}-of-{n:05d}.parquet"
+            chunk = rows[i * shard_rows : (i + 1) * shard_rows]
+            _write_parquet(pa.Table.from_pylist(chunk, schema=SCHEMA), path)
+            written.append(path)
+    return written
