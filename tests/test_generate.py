@@ -41,8 +41,8 @@ def test_generate_is_deterministic_and_counts_refusals():
 
 
 def test_reason_kind_drops_numbers_and_names():
-    assert reason_kind("rejected: total length 190.2 cm reaches below the floor") == (
-        "rejected: total length"
+    assert reason_kind("rejected: total length 190.2 cm reaches below the floor (145.7 cm)") == (
+        "rejected: total length reaches below the floor"
     )
     assert reason_kind("rejected: self-intersecting panel right_ftorso (self_intersection)") == (
         "rejected: self-intersecting panel"

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from collections import Counter
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
@@ -63,17 +64,13 @@ class Tally:
 
 
 def reason_kind(reason: str) -> str:
-    """A reason without its numbers and names, to count like reasons together:
-    ``rejected: total length 190.2 cm ...`` -> ``rejected: total length``."""
+    """A reason without its numbers, panel names and parentheses, to count like
+    reasons together: ``rejected: total length 190.2 cm reaches below the floor
+    (145.7 cm)`` -> ``rejected: total length reaches below the floor``."""
     head, _, rest = reason.partition(": ")
-    words = []
-    for word in rest.split():
-        if any(ch.isdigit() or ch in "_()" for ch in word):
-            break
-        words.append(word)
-        if len(words) == 6:
-            break
-    return f"{head}: {' '.join(words)}".strip()
+    rest = re.sub(r"\([^)]*\)", " ", rest)
+    words = [w for w in rest.split() if not re.search(r"[0-9_]", w) and w != "cm"]
+    return f"{head}: {' '.join(words[:10])}".strip()
 
 
 def new_id(rng: np.random.Generator) -> str:
