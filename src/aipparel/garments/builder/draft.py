@@ -680,6 +680,18 @@ def connect(one, two) -> list[Seam]:
     ]
 
 
+def bezier_pieces(seg: Seg, ts) -> list[Seg]:
+    """A Bezier ``seg`` cut at the increasing curve parameters ``ts`` (from 0 to 1):
+    the pieces share their inner end points and keep ``seg``'s two ends."""
+    cp = seg.controls()
+    pieces = [bezier_from_points(crop_bezier(cp, ts[k], ts[k + 1])) for k in range(len(ts) - 1)]
+    pieces[0].start = seg.start
+    for k in range(1, len(pieces)):
+        pieces[k].start = pieces[k - 1].end
+    pieces[-1].end = seg.end
+    return pieces
+
+
 def subdivide_len(seg: Seg, fractions) -> list[Seg]:
     """``seg`` cut into pieces with the given shares of its length (GarmentCode's
     ``subdivide_len``); the pieces share their inner end points, the first
@@ -699,15 +711,7 @@ def subdivide_len(seg: Seg, fractions) -> list[Seg]:
             for k in range(len(fractions))
         ]
     elif seg.is_curve:
-        ts = param_at_lengths(seg, bounds)
-        cp = seg.controls()
-        pieces = [
-            bezier_from_points(crop_bezier(cp, ts[k], ts[k + 1])) for k in range(len(fractions))
-        ]
-        pieces[0].start = seg.start
-        for k in range(1, len(pieces)):
-            pieces[k].start = pieces[k - 1].end
-        pieces[-1].end = seg.end
+        pieces = bezier_pieces(seg, param_at_lengths(seg, bounds))
     else:
         d = seg.end - seg.start
         pts = [seg.start] + [seg.start + t * d for t in bounds[1:-1]] + [seg.end]

@@ -30,7 +30,7 @@ from aipparel.garments.builder.draft import (
     Draft,
     Seg,
     bezier_from_points,
-    crop_bezier,
+    bezier_pieces,
     line,
     param_at_lengths,
     stitch,
@@ -74,15 +74,7 @@ def subdivide_param(seg: Seg, fractions) -> list[Seg]:
         return subdivide_len(seg, fractions)
     bounds = np.concatenate([[0.0], np.cumsum([abs(float(f)) for f in fractions])])
     bounds[-1] = 1.0
-    cp = seg.controls()
-    pieces = [
-        bezier_from_points(crop_bezier(cp, bounds[k], bounds[k + 1])) for k in range(len(fractions))
-    ]
-    pieces[0].start = seg.start
-    for k in range(1, len(pieces)):
-        pieces[k].start = pieces[k - 1].end
-    pieces[-1].end = seg.end
-    return pieces
+    return bezier_pieces(seg, bounds)
 
 
 def _param_at_length(seg: Seg, distance: float) -> float:
