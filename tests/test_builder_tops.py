@@ -296,3 +296,32 @@ def test_cut_corner_refuses_a_shape_larger_than_the_corner():
     draft, (_, right, top, _) = _square()
     with pytest.raises(GarmentError, match="^rejected: the cut leaves nothing"):
         cut_corner([line([0, 0], [-12, 12])], draft, [right, top])
+
+
+def test_remembered_fits_change_nothing(monkeypatch):
+    """The left half reuses the right half's numerical fits: the patterns are the
+    same as when every fit is solved afresh."""
+    from aipparel.garments import sample
+    from aipparel.garments.builder import operators
+
+    rng = np.random.default_rng(3)
+    space = DesignSpace.default()
+    designs = [d for d in (sample(space, rng) for _ in range(40)) if d["meta"]["upper"]][:4]
+
+    def outcomes():
+        out = []
+        for d in designs:
+            try:
+                out.append(build(d).to_json())
+            except GarmentError as err:
+                out.append(err.reason)
+        return out
+
+    cached = outcomes()
+
+    class Forgetful(dict):
+        def get(self, key, default=None):
+            return None
+
+    monkeypatch.setattr(operators, "_FITS", Forgetful())
+    assert outcomes() == cached

@@ -38,6 +38,7 @@ from scipy.optimize import minimize
 
 from aipparel.garments.builder.draft import Draft, Seg, line
 from aipparel.garments.builder.errors import GarmentError
+from aipparel.garments.builder.operators import remembered_fit
 
 _SAME = 1e-9
 
@@ -111,8 +112,11 @@ def cut_corner(shape: list[Seg], draft: Draft, corner: list[Seg]) -> CornerCut:
         diff = _point(upper, t[1]) - _point(lower, t[0])
         return float((diff[0] - opening[0]) ** 2 + (diff[1] - opening[1]) ** 2)
 
-    fit = minimize(misfit, [0.5, 0.5], bounds=[(0, 1), (0, 1)])
-    t_lower, t_upper = (float(v) for v in fit.x)
+    inputs = (lower.start, lower.end, upper.start, upper.end, opening)
+    x = remembered_fit(
+        "corner", inputs, lambda: minimize(misfit, [0.5, 0.5], bounds=[(0, 1), (0, 1)]).x
+    )
+    t_lower, t_upper = (float(v) for v in x)
     translate_chain(piece, _point(lower, t_lower) - piece[0].start)
 
     t_first, t_second = t_lower, t_upper

@@ -38,6 +38,23 @@ from aipparel.garments.builder.draft import (
 )
 from aipparel.garments.builder.errors import GarmentError
 
+#: finished numerical fits by their exact inputs. A garment's left half is built
+#: like its right half and then mirrored, so it repeats every fit of the right
+#: half with the same numbers; each is solved once.
+_FITS: dict[tuple, np.ndarray] = {}
+
+
+def remembered_fit(kind: str, inputs: tuple, solve) -> np.ndarray:
+    """``solve()``'s result (an array), computed once per exact ``inputs``."""
+    key = (kind, *(v.tobytes() if isinstance(v, np.ndarray) else v for v in inputs))
+    x = _FITS.get(key)
+    if x is None:
+        x = np.array(solve(), dtype=float)
+        if len(_FITS) >= 4096:
+            _FITS.clear()
+        _FITS[key] = x
+    return x.copy()
+
 
 def to_rel(start, end, vec) -> np.ndarray:
     """A vector in the edge-relative frame (u along the edge, v along (-dy, dx))."""
@@ -64,7 +81,12 @@ def curve_from_tangents(start, end, tan0=None, tan1=None, guess=(0.5, 0.0)) -> S
             out += float(np.sum((unit(np.array([1.0, 0.0]) - cp) - t1) ** 2))
         return out
 
-    cp = minimize(cost, np.asarray(guess, dtype=float)).x
+    inputs = (np.asarray(start, dtype=float), np.asarray(end, dtype=float))
+    inputs += (None if t0 is None else t0, None if t1 is None else t1)
+    inputs += (np.asarray(guess, dtype=float),)
+    cp = remembered_fit(
+        "tangents", inputs, lambda: minimize(cost, np.asarray(guess, dtype=float)).x
+    )
     return Seg(np.asarray(start, dtype=float), np.asarray(end, dtype=float), quad=(cp[0], cp[1]))
 
 
@@ -135,10 +157,15 @@ def cut_into_edge(
     if seg.arc is None and not seg.is_curve:
         ahead = behind = guess
     else:
-        sol = least_squares(residual, [guess, guess], xtol=1e-14, ftol=1e-14, gtol=1e-14)
-        if not np.all(np.abs(sol.fun) < 1e-2):
+
+        def solve() -> np.ndarray:
+            sol = least_squares(residual, [guess, guess], xtol=1e-14, ftol=1e-14, gtol=1e-14)
+            return [*sol.x, float(np.max(np.abs(sol.fun)))]
+
+        geometry = (seg.start, seg.end, seg.arc, seg.quad, seg.cubic, float(t), width)
+        ahead, behind, miss = remembered_fit("cut", geometry, solve)
+        if miss >= 1e-2:
             raise GarmentError("rejected: a dart or cut cannot be placed on its curved edge")
-        ahead, behind = float(sol.x[0]), float(sol.x[1])
     if t + ahead > 1 + tol or t - behind < -tol:
         raise GarmentError("rejected: a dart or cut runs past the end of its edge")
     t_in, t_out = t - behind, t + ahead
@@ -269,23 +296,17 @@ def curve_match_tangents(seg: Seg, tan0, tan1, target_len: float) -> Seg:
             + 0.001 * x[4] ** 2
         )
 
-    key = (cp.tobytes(), t0, t1, float(target_len))
-    x = _FITS.get(key)
-    if x is None:
-        x = minimize(cost, np.zeros(5), method="L-BFGS-B").x
-        if len(_FITS) >= 512:
-            _FITS.clear()
-        _FITS[key] = x
+    x = remembered_fit(
+        "match",
+        (cp, t0, t1, float(target_len)),
+        lambda: minimize(cost, np.zeros(5), method="L-BFGS-B").x,
+    )
     return bezier_from_points(moved(x))
-
-
-#: finished fits by their exact inputs: a garment's left half repeats its right
-#: half's fits (it is built the same way, then mirrored), so each is made once
-_FITS: dict[tuple, np.ndarray] = {}
 
 
 __all__ = [
     "add_dart",
+    "remembered_fit",
     "cubic_length",
     "curve_match_tangents",
     "curve_from_tangents",
