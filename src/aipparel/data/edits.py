@@ -960,8 +960,8 @@ _BANDS = {"StraightWB": "straight waistband", "FittedWB": "fitted waistband"}
 
 
 def _waistband_changes(f: Mapping, m: Modification) -> dict | str:
-    if f["meta.bottom"] is None:
-        return "no bottom garment"
+    if f["meta.bottom"] is None and f["meta.upper"] is None:
+        return "no garment to carry a waistband"
     source, target = (None if s == "None" else s for s in m.change.split(" -> "))
     if f["meta.wb"] != source:
         return f"the waistband is not {source}"
@@ -974,6 +974,13 @@ def _band_phrase(f: Mapping) -> str:
     return size + _BANDS[f["meta.wb"]]
 
 
+def _band_place(f: Mapping) -> str:
+    """Where a waistband sits: the top of the bottoms, or the hem of a top alone."""
+    if f["meta.bottom"] is None:
+        return "hem of the top"
+    return f"top of the {'trousers' if f['meta.bottom'] == 'Pants' else 'skirt'}"
+
+
 def _waistband_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]:
     def say(x: Mapping, y: Mapping) -> _Say:
         if x["meta.wb"] is None:
@@ -982,7 +989,7 @@ def _waistband_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]
                 (f"add {_a(n)}", f"give the waist {_a(n)}", f"sew {_a(n)} on at the waist"),
                 (
                     _a(n),
-                    f"{_a(n)} at the top of the {'trousers' if y['meta.bottom'] == 'Pants' else 'skirt'}",
+                    f"{_a(n)} at the {_band_place(y)}",
                 ),
             )
         o = _band_phrase(x)
