@@ -59,6 +59,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from aipparel.garments.builder.bodice import Torso, fitted_back, fitted_front, tee_back, tee_front
+from aipparel.garments.builder.collars import build_collar
 from aipparel.garments.builder.cut_corner import cut_corner
 from aipparel.garments.builder.draft import (
     Draft,
@@ -70,7 +71,7 @@ from aipparel.garments.builder.draft import (
     lerp,
     place_by_interface,
 )
-from aipparel.garments.builder.errors import GarmentError
+from aipparel.garments.builder.sleeves import build_sleeve
 
 FRONT_Z, BACK_Z = 30.0, -25.0
 
@@ -165,10 +166,6 @@ def _cut(torso: Torso, shape: list[Seg], corner: str) -> list[Seg]:
 
 
 def _sleeves(name: str, body: dict, d: dict, front: Torso, back: Torso, half: Half) -> None:
-    try:
-        from aipparel.garments.builder.sleeves import build_sleeve
-    except ImportError:
-        raise GarmentError("not implemented: sleeves (builder/sleeves.py missing)") from None
     sleeve = build_sleeve(name, body, d, front.get_width, back.get_width)
     f_arm = _cut(front, sleeve.interfaces["in_front_shape"].segs, "shoulder_corner")
     b_arm = _cut(back, sleeve.interfaces["in_back_shape"].segs, "shoulder_corner")
@@ -189,10 +186,6 @@ def _sleeves(name: str, body: dict, d: dict, front: Torso, back: Torso, half: Ha
 
 
 def _collar(name: str, body: dict, d: dict, front: Torso, back: Torso, half: Half) -> None:
-    try:
-        from aipparel.garments.builder.collars import build_collar
-    except ImportError:
-        raise GarmentError("not implemented: collars (builder/collars.py missing)") from None
     collar = build_collar(name, body, d)
     f_neck = _cut(front, collar.interfaces["front_proj"].segs, "collar_corner")
     b_neck = _cut(back, collar.interfaces["back_proj"].segs, "collar_corner")

@@ -105,6 +105,7 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from aipparel.garments.builder.cuffs import build_cuff
 from aipparel.garments.builder.draft import (
     Draft,
     Interface,
@@ -316,12 +317,8 @@ def _cuff_length(body: dict, sd: dict) -> float:
 
 def _attach_cuff(name: str, body: dict, sd: dict, out: Interface, cuff_len: float) -> Part:
     """The cuff, placed at the sleeve's opening (see the module notes)."""
-    try:
-        from aipparel.garments.builder import cuffs
-    except ImportError:
-        raise GarmentError("not implemented: sleeve cuffs (builder.cuffs is missing)") from None
     girth = max(sum(s.length() for s in out.segs) / sd["cuff"]["top_ruffle"], body["wrist"])
-    cuff = cuffs.build_cuff(f"sl_{name}", sd["cuff"], girth, cuff_len)
+    cuff = build_cuff(f"sl_{name}", sd["cuff"], girth, cuff_len)
     _rotate_part(cuff.drafts, Rotation.from_euler("XYZ", [0, 0, -90], degrees=True))
     place_by_interface(cuff.drafts, cuff.interfaces["top"], out, gap=2, alignment="top")
     return cuff
