@@ -243,6 +243,18 @@ class _ProgressBar:
             self.progress.advance(self.task)
 
 
+def _body_option(body: Path | None) -> dict | None:
+    """The measurements of ``--body FILE`` (None for the default body)."""
+    from aipparel.garments.body import BodyError, load_body
+
+    if body is None:
+        return None
+    try:
+        return load_body(body)
+    except BodyError as err:
+        _fail(str(err))
+
+
 def _stderr_console():
     from rich.console import Console
 
@@ -270,7 +282,6 @@ def sample(
 ) -> None:
     """Sample random designs from GarmentCode's design space and build their
     sewing patterns; designs the builder refuses are drawn again and counted."""
-    from aipparel.garments.body import BodyError, load_body
     from aipparel.garments.builder import GarmentError
     from aipparel.garments.generate import Tally, generate, write_folders, write_jsonl
 
@@ -280,12 +291,7 @@ def sample(
         _fail(f"{out}: --format jsonl writes one .jsonl file; give a path ending in .jsonl")
     if fmt is SampleFormat.folders and out.exists() and not out.is_dir():
         _fail(f"{out}: exists and is not a folder")
-    measurements = None
-    if body is not None:
-        try:
-            measurements = load_body(body)
-        except BodyError as err:
-            _fail(str(err))
+    measurements = _body_option(body)
     tally = Tally()
     writer = write_folders if fmt is SampleFormat.folders else write_jsonl
     try:
@@ -405,7 +411,6 @@ def data_build(
     import warnings
 
     from aipparel.data.dataset import DatasetError, build_dataset
-    from aipparel.garments.body import BodyError, load_body
     from aipparel.garments.design import DesignError, DesignSpace
 
     if designs is None and num is None:
@@ -416,12 +421,7 @@ def data_build(
             design_space = DesignSpace.load(space)
         except (OSError, DesignError, ValueError) as err:
             _fail(f"{space}: cannot read the design space: {err}")
-    measurements = None
-    if body is not None:
-        try:
-            measurements = load_body(body)
-        except BodyError as err:
-            _fail(str(err))
+    measurements = _body_option(body)
     warnings.simplefilter("ignore")  # scipy's gimbal-lock notes would break the bar
     from rich.progress import Progress
 

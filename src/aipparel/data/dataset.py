@@ -39,7 +39,6 @@ Columns (JSON values stored as compact JSON text, so any Parquet reader and
 
 from __future__ import annotations
 
-import gzip
 import hashlib
 import json
 import math
@@ -62,6 +61,7 @@ import pyarrow.parquet as pq
 from aipparel.data.captions import caption
 from aipparel.data.images import DEFAULT_SIZE, garment_images
 from aipparel.garments import DesignError, DesignSpace, GarmentError, build, sample
+from aipparel.pattern.collection import text_lines
 from aipparel.pattern.errors import SpecError
 from aipparel.pattern.spec import Pattern, from_spec, to_spec
 
@@ -476,10 +476,7 @@ def _sha256(path: Path) -> str:
 
 def _read_lines(path: Path) -> Iterator[tuple[int, str]]:
     try:
-        with open(path, "rb") as fh:
-            gz = fh.read(2) == b"\x1f\x8b"
-        with (gzip.open if gz else open)(path, "rt", encoding="utf-8") as fh:
-            yield from enumerate(fh, 1)
+        yield from text_lines(path)
     except FileNotFoundError:
         raise DatasetError(f"{path}: file not found") from None
     except IsADirectoryError:

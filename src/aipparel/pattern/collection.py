@@ -54,13 +54,19 @@ def _is_jsonl(path: Path) -> bool:
     return path.name.endswith((".jsonl", ".jsonl.gz", ".ndjson", ".gz"))
 
 
+def text_lines(path: Path) -> Iterator[tuple[int, str]]:
+    """(line number, text) of a plain or gzip-compressed (by its magic bytes) UTF-8
+    file; read errors propagate (OSError, EOFError, UnicodeDecodeError, zlib.error)."""
+    with open(path, "rb") as fh:
+        gz = fh.read(2) == b"\x1f\x8b"
+    with (gzip.open if gz else open)(path, "rt", encoding="utf-8") as fh:
+        yield from enumerate(fh, 1)
+
+
 def _lines(path: Path) -> Iterator[tuple[int, str]]:
-    """(line number, text) of a plain or gzip-compressed (by its magic bytes) file."""
+    """:func:`text_lines`, with read errors as one-line SpecErrors."""
     try:
-        with open(path, "rb") as fh:
-            gz = fh.read(2) == b"\x1f\x8b"
-        with (gzip.open if gz else open)(path, "rt", encoding="utf-8") as fh:
-            yield from enumerate(fh, 1)
+        yield from text_lines(path)
     except FileNotFoundError:
         raise SpecError("", "file not found", str(path)) from None
     except (OSError, EOFError, UnicodeDecodeError, zlib.error) as err:
