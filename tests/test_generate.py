@@ -145,3 +145,18 @@ def test_sample_reads_a_body_file(tmp_path, reference_dir):
         )
         assert result.exit_code == 0, result.output
     assert a.read_bytes() == b.read_bytes()  # the reference file is the default body
+
+
+def test_sample_folders_read_as_garmentcodedata(tmp_path):
+    """``aipparel sample``'s layout is GarmentCodeData's: the dataset's loader reads it."""
+    from aipparel.data.gcd import iter_gcd
+
+    out = tmp_path / "garments_5000_0" / "default_body"
+    result = runner.invoke(app, ["sample", "--num", "2", "--seed", "2", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    rows = list(iter_gcd(tmp_path))
+    assert sorted(r.id for r in rows) == sorted(p.name for p in out.iterdir())
+    for r in rows:
+        on_disk = load_pattern(out / r.id / f"{r.id}_specification.json")
+        assert r.pattern().same_as(on_disk)
+        assert r.design == SPACE.to_values(r.design) and r.title and r.front_png
