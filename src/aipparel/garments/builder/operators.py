@@ -243,14 +243,25 @@ def _speed(z: list[complex], t: float) -> complex:
 def cubic_length(cp: np.ndarray) -> float:
     """A cubic's length from its 4 absolute control points, by adaptive
     quadrature of the speed (absolute error 1e-12), the way GarmentCode's curve
-    library measures it; the fit below is sensitive to the last digits."""
+    library measures it; the fit below is sensitive to the last digits, so the
+    speed is evaluated in exactly :func:`_speed`'s order of operations."""
     z = _complex(cp)
-    return quad(lambda t: abs(_speed(z, t)), 0, 1, epsabs=1e-12, limit=1000)[0]
+    a, b, c = 3 * (z[1] - z[0]), 6 * (z[2] - z[1]), 3 * (z[3] - z[2])
+
+    def speed(t: float) -> float:
+        s = 1 - t
+        return abs(a * s**2 + b * s * t + c * t**2)
+
+    return quad(speed, 0, 1, epsabs=1e-12, limit=1000)[0]
 
 
-def _max_curvature(z: list[complex], samples: int) -> float:
-    t = np.linspace(0, 1, samples)
-    s = 1 - t
+_CURVE_T = np.linspace(0, 1, 70)
+_CURVE_S = 1 - _CURVE_T
+
+
+def _max_curvature(z: list[complex]) -> float:
+    """The largest curvature at 70 evenly spaced parameters."""
+    t, s = _CURVE_T, _CURVE_S
     d1 = 3 * (z[1] - z[0]) * s**2 + 6 * (z[2] - z[1]) * s * t + 3 * (z[3] - z[2]) * t**2
     d2 = 6 * (s * (z[2] - 2 * z[1] + z[0]) + t * (z[3] - 2 * z[2] + z[1]))
     dx, dy, ddx, ddy = d1.real, d1.imag, d2.real, d2.imag
@@ -292,7 +303,7 @@ def curve_match_tangents(seg: Seg, tan0, tan1, target_len: float) -> Seg:
             (cubic_length(p) - target_len) ** 2
             + abs(d0 / abs(d0) - t0) ** 2
             + abs(d1 / abs(d1) - t1) ** 2
-            + _max_curvature(z, 70) ** 2
+            + _max_curvature(z) ** 2
             + 0.001 * x[4] ** 2
         )
 
