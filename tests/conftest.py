@@ -48,3 +48,13 @@ def example_specs(reference_dir: Path) -> list[tuple[str, dict]]:
     examples = sorted(_require(reference_dir / "garmentcode" / "examples").glob("*.json"))
     outputs = sorted(_require(reference_dir / "aipparel_outputs").glob("*_specification.json"))
     return [(p.stem, json.loads(p.read_text(encoding="utf-8"))) for p in examples + outputs]
+
+
+def assert_same_labels(rec_id: str, pred, gt) -> None:
+    """Every reference panel's label, edge labels and edge kinds are reproduced
+    (used by the builder tests; panels are matched by name)."""
+    for name, g in gt.panels.items():
+        p = pred.panels[name]
+        assert p.label == g.label, (rec_id, name)
+        assert [e.label for e in p.edges] == [e.label for e in g.edges], (rec_id, name)
+        assert [e.kind for e in p.edges] == [e.kind for e in g.edges], (rec_id, name)

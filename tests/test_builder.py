@@ -15,6 +15,7 @@ from aipparel.garments.builder import BANDS, GarmentError, build
 from aipparel.pattern import from_spec, load_pattern, validate
 from aipparel.pattern.geometry import panel_edge_length
 from aipparel.pattern.render import render_file
+from conftest import assert_same_labels
 
 SPACE = DesignSpace.default()
 #: the bottoms this file checks (the others have their own test files)
@@ -96,11 +97,7 @@ def test_panel_names_edges_and_stitches_match(in_scope):
 def test_labels_and_geometry_match(in_scope):
     for rec, pred, gt in in_scope:
         assert pred.panel_order == gt.panel_order, rec["id"]
-        for name, g in gt.panels.items():
-            p = pred.panels[name]
-            assert p.label == g.label, (rec["id"], name)
-            assert [e.label for e in p.edges] == [e.label for e in g.edges], (rec["id"], name)
-            assert [e.kind for e in p.edges] == [e.kind for e in g.edges], (rec["id"], name)
+        assert_same_labels(rec["id"], pred, gt)
         m = compare(pred, gt, "name")
         # slits and curved side seams come from numerical fits on both sides:
         # close (worst 0.0002 cm circle, 0.001 cm pencil), not bit-exact

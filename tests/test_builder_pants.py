@@ -19,6 +19,7 @@ from aipparel.garments.builder import GarmentError, build
 from aipparel.garments.builder.cuffs import build_cuff
 from aipparel.garments.builder.pants import build_pants
 from aipparel.pattern import from_spec
+from conftest import assert_same_labels
 
 SPACE = DesignSpace.default()
 BODY = make_body()
@@ -95,11 +96,7 @@ def test_labels_order_and_geometry_match(built):
     worst = 0.0
     for rec, pred, gt in built:
         assert pred.panel_order == gt.panel_order, rec["id"]
-        for name, g in gt.panels.items():
-            p = pred.panels[name]
-            assert p.label == g.label, (rec["id"], name)
-            assert [e.label for e in p.edges] == [e.label for e in g.edges], (rec["id"], name)
-            assert [e.kind for e in p.edges] == [e.kind for e in g.edges], (rec["id"], name)
+        assert_same_labels(rec["id"], pred, gt)
         m = compare(pred, gt, "name")
         # the curved seams come from numerical tangent fits on both sides
         assert m.panel_l2 < 1e-6, rec["id"]

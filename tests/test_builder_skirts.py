@@ -16,6 +16,7 @@ from aipparel.garments.builder.godet import build_godet_skirt, cut_opening
 from aipparel.garments.builder.skirt_levels import build_skirt_levels, stackable_skirt
 from aipparel.garments.builder.skirt_paneled import build_skirt2, build_skirt_many_panels
 from aipparel.pattern import from_spec, validate
+from conftest import assert_same_labels
 
 SPACE = DesignSpace.default()
 FAMILY = ("Skirt2", "SkirtManyPanels", "GodetSkirt", "SkirtLevels")
@@ -60,11 +61,7 @@ def test_panels_edges_and_stitches_match_garmentcode(family):
 def test_geometry_and_labels_match_garmentcode(family):
     worst = {b: 0.0 for b in FAMILY}
     for rec, pred, gt in family:
-        for name, g in gt.panels.items():
-            p = pred.panels[name]
-            assert p.label == g.label, (rec["id"], name)
-            assert [e.label for e in p.edges] == [e.label for e in g.edges], (rec["id"], name)
-            assert [e.kind for e in p.edges] == [e.kind for e in g.edges], (rec["id"], name)
+        assert_same_labels(rec["id"], pred, gt)
         m = compare(pred, gt, "name")
         bottom = rec["design"]["meta"]["bottom"]["v"]
         worst[bottom] = max(worst[bottom], m.panel_l2)
