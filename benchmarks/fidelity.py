@@ -8,9 +8,11 @@ names, the share with the same edge count in every panel, the share whose
 stitches are all reproduced, and the mean Panel L2 and Transl L2 (cm) over the
 patterns with matching panel sets; then the failure reasons. Shares are over
 all designs of the group (a design that fails to build counts as a miss). The
-last line is one JSON object.
+last line is one JSON object. ``--garmentcode-fits`` solves the tangent fits
+with GarmentCode's own numerics (slower, closer; see ``builder.operators``).
 
     python benchmarks/fidelity.py [--reference ../shared/reference] [--workers 2] [--every 1]
+                                  [--garmentcode-fits]
 """
 
 from __future__ import annotations
@@ -26,15 +28,27 @@ from pathlib import Path
 
 from aipparel.evaluate import compare
 from aipparel.garments.builder import GarmentError, build
+from aipparel.garments.builder.operators import garmentcode_fits
 from aipparel.pattern import from_spec
 
 DEFAULT_REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "reference"
 
 
+_EXACT = [False]
+
+
+def _init(exact: bool) -> None:
+    _EXACT[0] = exact
+
+
 def score(record: dict) -> dict:
     gt = from_spec(record["specification"])
     try:
-        pred = build(record["design"])
+        if _EXACT[0]:
+            with garmentcode_fits():
+                pred = build(record["design"])
+        else:
+            pred = build(record["design"])
     except GarmentError as err:
         return {"built": False, "reason": err.reason[:90]}
     except Exception as err:  # a builder bug: count it, do not stop the run
@@ -90,6 +104,9 @@ def main() -> int:
     ap.add_argument("--reference", type=Path, default=DEFAULT_REFERENCE)
     ap.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     ap.add_argument("--every", type=int, default=1, help="score every k-th design only")
+    ap.add_argument(
+        "--garmentcode-fits", action="store_true", help="fit curves with GarmentCode's numerics"
+    )
     args = ap.parse_args()
     src = args.reference / "garmentcode" / "patterns.jsonl.gz"
     if not src.exists():
@@ -101,9 +118,12 @@ def main() -> int:
     records = records[:: max(1, args.every)]
     t0 = time.perf_counter()
     if args.workers > 1:
-        with multiprocessing.Pool(args.workers) as pool:
+        with multiprocessing.Pool(
+            args.workers, initializer=_init, initargs=(args.garmentcode_fits,)
+        ) as pool:
             rows = pool.map(score, records, chunksize=4)
     else:
+        _init(args.garmentcode_fits)
         rows = [score(rec) for rec in records]
     seconds = time.perf_counter() - t0
     by_bottom: dict[str, list] = defaultdict(list)
@@ -135,6 +155,7 @@ def main() -> int:
         "groups": groups,
         "failures": dict(failures),
         "seconds": round(seconds, 3),
+        "garmentcode_fits": args.garmentcode_fits,
     }
     print(json.dumps(result, sort_keys=False))
     return 0

@@ -21,6 +21,7 @@ from aipparel.garments.builder.collars import adjust_collar_params, build_collar
 from aipparel.garments.builder.draft import cubic
 from aipparel.garments.builder.errors import GarmentError
 from aipparel.garments.builder.operators import curve_match_tangents as match_tangents
+from aipparel.garments.builder.operators import garmentcode_fits
 from aipparel.pattern import from_spec
 from aipparel.pattern.geometry import sample_edge
 from aipparel.pattern.spec import Pattern
@@ -82,7 +83,9 @@ def necklines(reference_records):
             continue
         d = _right_design(d)
         adjusted = adjust_collar_params(BODY, d, *_torso_measures(BODY, d))
-        out.append((rec, d, build_collar("right", BODY, adjusted), from_spec(rec["specification"])))
+        with garmentcode_fits():  # the hood's fits as GarmentCode solves them
+            part = build_collar("right", BODY, adjusted)
+        out.append((rec, d, part, from_spec(rec["specification"])))
     return out
 
 
@@ -212,6 +215,28 @@ def test_collar_panels_match_reference(family):
     # measured: median 0.055 cm, 17 of 84 within 1e-3 cm, 29 within 1e-2, worst 0.71 cm
     assert np.median(hood_errors) < 0.1 and hood_errors.max() < 1.0
     assert (hood_errors < 1e-2).sum() >= 20
+
+
+def test_hoods_with_the_default_fit_stay_close(family):
+    """The default (exact-gradient) fit lands elsewhere in the cost's flat valley
+    than GarmentCode's: the hood keeps its edges and seams, within a cm or so."""
+    errors = []
+    for rec, d, _, ref in family:
+        if d["collar"]["component"]["style"] != "Hood2Panels":
+            continue
+        adjusted = adjust_collar_params(BODY, d, *_torso_measures(BODY, d))
+        part = build_collar("right", BODY, adjusted)
+        for dr in part.drafts:
+            p, q = dr.to_panel(), ref.panels[dr.name]
+            qv, q_kinds, _ = _merged(q)
+            assert [e.kind for e in p.edges] == q_kinds, (rec["id"], dr.name)
+            pv = np.asarray(p.vertices)
+            errors.append(np.abs((pv - pv[0]) - (qv - qv[0])).max())
+    errors = np.array(errors)
+    print(f"hood panels: median {np.median(errors):.3f} cm, worst {errors.max():.3f} cm")
+    assert len(errors) == 84
+    # measured: median 0.023 cm, worst 1.19 cm (GarmentCode's numerics: 0.055, 0.71)
+    assert np.median(errors) < 0.1 and errors.max() < 2.0
 
 
 def test_fidelity_metrics(family):

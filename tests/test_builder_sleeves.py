@@ -4,10 +4,12 @@ The sleeve is built for the ``right`` bodice half on its own, with the torso
 widths and the adjusted connecting width worked out here the way GarmentCode's
 BodiceHalf does (:func:`_torso`); placement is the bodice's business, so
 outlines are compared relative to vertex 0. The sleeve opening comes out of a
-small optimisation that GarmentCode runs with finite-difference gradients on a
-non-smooth cost: it is sensitive at the 1e-13 level, so ours lands a few
-hundredths of a cm away from the reference's (rarely more than 1 cm) and, when
-the split of the front opening falls near its threshold, on the other side of it.
+small optimisation on a non-smooth cost with a flat valley; the builder solves
+it with the exact gradient by default (``operators.curve_match_tangents``), so
+it stops elsewhere in the valley than GarmentCode's finite differences: the
+outline lands a few hundredths of a cm away from the reference's (rarely more
+than 1 cm) and, when the split of the front opening falls near its threshold,
+on the other side of it.
 """
 
 from __future__ import annotations
@@ -129,7 +131,8 @@ def test_sleeve_panels_match_reference(rebuilt):
             same_count += 1
             kinds_ok += _kinds(panel.edges) == _kinds(ref["edges"])
             errors.append(float(np.abs((rv - rv[0]) - (mv - mv[0])).max()))
-    # measured on all 309 designs: 97.9% same edge counts, median 0.045 cm, mean 0.095 cm
+    # measured on every 8th design: 96.2% same edge counts, median 0.051 cm, worst 1.59 cm
+    # (GarmentCode's numerics: 97.4%, 0.037 cm, 1.54 cm)
     assert same_count / pairs >= 0.93
     assert kinds_ok == same_count
     assert np.median(errors) < 0.1

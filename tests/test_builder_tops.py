@@ -2,7 +2,8 @@
 and the rules of their torso panels and corner cuts.
 
 Reference tests use the 169 reference designs with ``meta.upper`` set and no
-bottom or waistband (skipped without ../shared/reference).
+bottom or waistband (skipped without ../shared/reference), built with the
+tangent fits solved by GarmentCode's numerics unless a test says otherwise.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from aipparel.garments.builder import GarmentError, build
 from aipparel.garments.builder.bodice import fitted_back, fitted_front, tee_back, tee_front
 from aipparel.garments.builder.cut_corner import cut_corner
 from aipparel.garments.builder.draft import Draft, line
+from aipparel.garments.builder.operators import garmentcode_fits
 from aipparel.garments.builder.shirt import build_shirt, dependent_params, left_design
 from aipparel.pattern import from_spec, validate
 
@@ -39,7 +41,7 @@ def tops(reference_records):
     recs = [r for r in reference_records if _tops_only(r["design"])]
     assert len(recs) == 169  # 86 Shirt + 83 FittedShirt
     out = []
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), garmentcode_fits():
         # scipy's gimbal-lock note on sleeves turned by 90 degrees
         warnings.simplefilter("ignore", UserWarning)
         for r in recs:
@@ -83,6 +85,20 @@ def test_panel_names_edge_counts_and_stitches(tops):
     # stitch is split at a different place (the sleeve's fitted curves)
     assert names == 169
     assert edges >= 167 and stitches == edges and labels == edges
+
+
+def test_default_fits_keep_the_structure(tops):
+    """With the default (exact-gradient) tangent fits, the same designs keep their
+    panels and almost all their edge counts and seams: the fits land elsewhere in
+    a flat valley of their cost, which moves a sleeve opening's split now and then."""
+    same = 0
+    for rec, _, gt in tops:
+        pred = build(rec["design"])
+        assert set(pred.panels) == set(gt.panels), rec["id"]
+        if _same_edges(pred, gt):
+            same += sorted(s.key() for s in pred.stitches) == sorted(s.key() for s in gt.stitches)
+    # measured: 166 of 169 (GarmentCode's numerics: 167)
+    assert same >= 164
 
 
 def test_torso_panels_match_exactly_without_sleeves(tops):

@@ -229,6 +229,39 @@ def add_dart(draft: Draft, shape: list[Seg], seg: Seg, offset: float, right: boo
 
 
 # ---- reshaping a cubic to meet end tangents (GarmentCode's curve_match_tangents) ----
+#
+# GarmentCode minimises the cost below with L-BFGS-B and numerical gradients. The
+# cost takes a maximum over samples, so it is flat along a valley and the point
+# where the optimiser stops moves with the last bits of every evaluation. Two ways
+# to solve it:
+#
+# - by default, with the cost's exact gradient (the curvature term's gradient is
+#   that of the sample that holds the maximum) and the length by 32-point
+#   Gauss-Legendre quadrature: about 6x faster. The result lands elsewhere in the
+#   valley than GarmentCode's (0.4 cm median over the reference sleeves, same
+#   cost to 0.3%), which changes whether a sleeve opening is split in about 1% of
+#   the reference designs;
+# - inside ``with garmentcode_fits():``, GarmentCode's own procedure, every cost
+#   evaluated in its order of operations (adaptive quadrature for the length,
+#   finite differences for the gradient): 0.05 cm median from GarmentCode's.
+
+_EXACT = [False]
+
+
+class garmentcode_fits:  # noqa: N801 - used as a context manager, like a function
+    """Within this block, tangent fits follow GarmentCode's numerics to the last
+    bit they can (slow; see the notes above)."""
+
+    def __enter__(self):
+        self._before = _EXACT[0]
+        _EXACT[0] = True
+        _FITS.clear()
+        return self
+
+    def __exit__(self, *exc):
+        _EXACT[0] = self._before
+        _FITS.clear()
+        return False
 
 
 def _complex(cp: np.ndarray) -> list[complex]:
@@ -243,7 +276,7 @@ def _speed(z: list[complex], t: float) -> complex:
 def cubic_length(cp: np.ndarray) -> float:
     """A cubic's length from its 4 absolute control points, by adaptive
     quadrature of the speed (absolute error 1e-12), the way GarmentCode's curve
-    library measures it; the fit below is sensitive to the last digits, so the
+    library measures it; the exact fit is sensitive to the last digits, so the
     speed is evaluated in exactly :func:`_speed`'s order of operations."""
     z = _complex(cp)
     a, b, c = 3 * (z[1] - z[0]), 6 * (z[2] - z[1]), 3 * (z[3] - z[2])
@@ -269,6 +302,71 @@ def _max_curvature(z: list[complex]) -> float:
     return float(kappa.max())
 
 
+def _basis(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of weights that give a cubic's first and second derivatives at ``t``
+    from its 4 control points: B'(t) = C @ P, B''(t) = E @ P."""
+    s = 1 - t
+    first = np.stack([-3 * s * s, 3 * s * s - 6 * s * t, 6 * s * t - 3 * t * t, 3 * t * t], 1)
+    second = np.stack([6 * s, 6 * (t - 2 * s), 6 * (s - 2 * t), 6 * t], 1)
+    return first, second
+
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(32)
+_GL_W = _GL_W / 2
+_LEN_C, _ = _basis((_GL_X + 1) / 2)
+_CURV_C, _CURV_E = _basis(_CURVE_T)
+#: one product gives the speed samples, then B' and B'' at the curvature samples
+_ALL = np.vstack([_LEN_C, _CURV_C, _CURV_E])
+_N_LEN, _N_CURV = len(_LEN_C), len(_CURV_C)
+_LEN_CW = (_LEN_C * _GL_W[:, None]).T
+
+
+def match_cost(p: np.ndarray, t0, t1, target_len: float) -> tuple[float, np.ndarray]:
+    """GarmentCode's tangent-fit cost of the cubic with control points ``p`` (4x2)
+    without the slide term, and its gradient by ``p`` (4x2). ``t0``/``t1`` are
+    unit target tangents as (x, y) tuples."""
+    q = _ALL @ p
+    d = q[:_N_LEN]
+    speed = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+    miss = float(_GL_W @ speed) - target_len
+    grad = (2 * miss) * (_LEN_CW @ (d / speed[:, None]))
+    cost = miss * miss
+    # unit end tangents against their targets
+    for a, b, (tx, ty) in ((0, 1, t0), (2, 3, t1)):
+        dx, dy = 3 * (p[b, 0] - p[a, 0]), 3 * (p[b, 1] - p[a, 1])
+        n = math.hypot(dx, dy)
+        ux, uy = dx / n, dy / n
+        rx, ry = ux - tx, uy - ty
+        cost += rx * rx + ry * ry
+        along = ux * rx + uy * ry
+        gx, gy = 6 * (rx - ux * along) / n, 6 * (ry - uy * along) / n
+        grad[b, 0] += gx
+        grad[b, 1] += gy
+        grad[a, 0] -= gx
+        grad[a, 1] -= gy
+    # the largest curvature over the samples, differentiated where it is taken
+    d1 = q[_N_LEN : _N_LEN + _N_CURV]
+    d2 = q[_N_LEN + _N_CURV :]
+    cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    sq = d1[:, 0] * d1[:, 0] + d1[:, 1] * d1[:, 1]
+    kappa = np.abs(cross) / (sq * np.sqrt(sq))
+    j = int(kappa.argmax())
+    k = float(kappa[j])
+    cost += k * k
+    dx, dy = float(d1[j, 0]), float(d1[j, 1])
+    ddx, ddy = float(d2[j, 0]), float(d2[j, 1])
+    n2 = dx * dx + dy * dy
+    sign = 1.0 if cross[j] >= 0 else -1.0
+    inv3 = sign / (n2 * math.sqrt(n2))
+    fac = 3 * abs(float(cross[j])) / (n2 * n2 * math.sqrt(n2))
+    c, e = _CURV_C[j], _CURV_E[j]
+    gx = inv3 * (c * ddy - e * dy) - fac * dx * c
+    gy = inv3 * (e * dx - c * ddx) - fac * dy * c
+    grad[:, 0] += 2 * k * gx
+    grad[:, 1] += 2 * k * gy
+    return cost, grad
+
+
 def curve_match_tangents(seg: Seg, tan0, tan1, target_len: float) -> Seg:
     """The cubic ``seg`` reshaped to leave along ``tan0``, arrive along ``tan1``
     and be ``target_len`` long.
@@ -277,16 +375,14 @@ def curve_match_tangents(seg: Seg, tan0, tan1, target_len: float) -> Seg:
     slide along the chord. Minimised by L-BFGS-B from no change, as GarmentCode
     does: the squared length error, the squared distances of the unit end
     tangents from their targets, the squared largest curvature over 70 samples
-    and 0.001 times the squared slide. That cost is not smooth (a maximum over
-    samples), so where the optimiser stops moves with the last bits of the
-    inputs: sleeves and hoods reproduce GarmentCode's to about 0.05 cm (median),
-    not exactly."""
+    and 0.001 times the squared slide. See the notes above for the two ways it
+    is solved (exact gradient by default, GarmentCode's numerics on request)."""
     if seg.cubic is None:
         raise GarmentError("not implemented: matching tangents of a curve that is not a cubic")
     cp = seg.controls()
     chord = (cp[3] - cp[0]) / np.linalg.norm(cp[3] - cp[0])
-    t0 = complex(*(np.asarray(tan0, dtype=float) / np.linalg.norm(tan0)))
-    t1 = complex(*(np.asarray(tan1, dtype=float) / np.linalg.norm(tan1)))
+    tan0 = np.asarray(tan0, dtype=float) / np.linalg.norm(tan0)
+    tan1 = np.asarray(tan1, dtype=float) / np.linalg.norm(tan1)
 
     def moved(x: np.ndarray) -> np.ndarray:
         out = cp.copy()
@@ -295,28 +391,49 @@ def curve_match_tangents(seg: Seg, tan0, tan1, target_len: float) -> Seg:
         out[3] = cp[3] + chord * x[4]
         return out
 
-    def cost(x: np.ndarray) -> float:
-        p = moved(x)
-        z = _complex(p)
-        d0, d1 = _speed(z, 0.0), _speed(z, 1.0)
-        return (
-            (cubic_length(p) - target_len) ** 2
-            + abs(d0 / abs(d0) - t0) ** 2
-            + abs(d1 / abs(d1) - t1) ** 2
-            + _max_curvature(z) ** 2
-            + 0.001 * x[4] ** 2
+    if _EXACT[0]:
+        t0, t1 = complex(*tan0), complex(*tan1)
+
+        def cost(x: np.ndarray) -> float:
+            p = moved(x)
+            z = _complex(p)
+            d0, d1 = _speed(z, 0.0), _speed(z, 1.0)
+            return (
+                (cubic_length(p) - target_len) ** 2
+                + abs(d0 / abs(d0) - t0) ** 2
+                + abs(d1 / abs(d1) - t1) ** 2
+                + _max_curvature(z) ** 2
+                + 0.001 * x[4] ** 2
+            )
+
+        solve = lambda: minimize(cost, np.zeros(5), method="L-BFGS-B").x  # noqa: E731
+    else:
+        t0, t1 = (float(tan0[0]), float(tan0[1])), (float(tan1[0]), float(tan1[1]))
+        cx, cy = float(chord[0]), float(chord[1])
+
+        def cost_and_grad(x: np.ndarray) -> tuple[float, np.ndarray]:
+            f, g = match_cost(moved(x), t0, t1, target_len)
+            slide = float(x[4])
+            out = np.array(
+                [g[1, 0], g[1, 1], g[2, 0], g[2, 1], g[3, 0] * cx + g[3, 1] * cy + 0.002 * slide]
+            )
+            return f + 0.001 * slide * slide, out
+
+        solve = lambda: (
+            minimize(  # noqa: E731
+                cost_and_grad, np.zeros(5), jac=True, method="L-BFGS-B"
+            ).x
         )
 
-    x = remembered_fit(
-        "match",
-        (cp, t0, t1, float(target_len)),
-        lambda: minimize(cost, np.zeros(5), method="L-BFGS-B").x,
-    )
+    kind = "match-exact" if _EXACT[0] else "match"
+    x = remembered_fit(kind, (cp, tan0, tan1, float(target_len)), solve)
     return bezier_from_points(moved(x))
 
 
 __all__ = [
     "add_dart",
+    "garmentcode_fits",
+    "match_cost",
     "remembered_fit",
     "cubic_length",
     "curve_match_tangents",
