@@ -132,12 +132,22 @@ class Seg:
             return out
         return self.start + t * (self.end - self.start)
 
+    def key(self) -> tuple:
+        """The edge's geometry as a hashable value (for :data:`_MEASURES`)."""
+        return (self.start.tobytes(), self.end.tobytes(), self.arc, self.quad, self.cubic)
+
     def length(self) -> float:
-        if self.arc is not None:
-            return self.geometry().length
-        if self.is_curve:
-            return edge_length(self.start, self.end, self.curvature())
-        return float(np.hypot(*(self.end - self.start)))
+        if self.arc is None and not self.is_curve:
+            return float(np.hypot(*(self.end - self.start)))
+        key = ("length", *self.key())
+        out = _MEASURES.get(key)
+        if out is None:
+            if self.arc is not None:
+                out = self.geometry().length
+            else:
+                out = edge_length(self.start, self.end, self.curvature())
+            _remember(key, out)
+        return out
 
     def points(self, inner: int = 9) -> np.ndarray:
         """Start, ``inner`` evenly spaced points (by length), end; a line: its ends.
@@ -146,22 +156,46 @@ class Seg:
         curves, none on lines)."""
         if self.arc is None and not self.is_curve:
             return np.vstack([self.start, self.end])
-        if self.arc is not None:
-            ts = np.linspace(0.0, 1.0, inner + 2)
-        else:
-            ts = param_at_lengths(self, np.linspace(0.0, 1.0, inner + 2))
-        pts = self.at(ts)
-        pts[0], pts[-1] = self.start, self.end
-        return pts
+        key = ("points", inner, *self.key())
+        pts = _MEASURES.get(key)
+        if pts is None:
+            if self.arc is not None:
+                ts = np.linspace(0.0, 1.0, inner + 2)
+            else:
+                ts = param_at_lengths(self, np.linspace(0.0, 1.0, inner + 2))
+            pts = self.at(ts)
+            pts[0], pts[-1] = self.start, self.end
+            _remember(key, pts)
+        return pts.copy()
 
     def copy(self) -> Seg:
         return Seg(self.start.copy(), self.end.copy(), self.arc, self.label, self.quad, self.cubic)
+
+
+#: lengths and sample points of edges by their exact geometry: a garment measures
+#: the same unchanged edge many times while it is placed and stitched
+_MEASURES: dict[tuple, object] = {}
+
+
+def _remember(key: tuple, value) -> None:
+    if len(_MEASURES) >= 20000:
+        _MEASURES.clear()
+    _MEASURES[key] = value
 
 
 def param_at_lengths(seg: Seg, shares) -> np.ndarray:
     """Curve parameters at the given shares of a Bezier's length (0 and 1 exact),
     from a table of 4,097 points (about 1e-7 of the length)."""
     shares = np.asarray(shares, dtype=float)
+    key = ("params", shares.tobytes(), *seg.key())
+    out = _MEASURES.get(key)
+    if out is None:
+        out = _param_at_lengths(seg, shares)
+        _remember(key, out)
+    return out.copy()
+
+
+def _param_at_lengths(seg: Seg, shares: np.ndarray) -> np.ndarray:
     t = np.linspace(0.0, 1.0, 4097)
     p = seg.at(t)
     s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
