@@ -13,9 +13,11 @@ The rule, restated:
 - Of the two corner edges, call the one whose far end is lower the *lower*
   edge. A point ``p`` on the lower edge and a point ``q`` on the upper one are
   sought with ``q - p`` as close as possible to the opening; each point is
-  given by its parameter along its edge, both kept in [0, 1], found by
-  L-BFGS-B from (0.5, 0.5) on the squared error (as GarmentCode does, so that
-  where the opening does not fit exactly, the same compromise is found).
+  given by its parameter along its edge, both kept in [0, 1], that minimise
+  the squared error: a linear least-squares problem in a box, solved exactly
+  (GarmentCode runs L-BFGS-B from (0.5, 0.5) on it, which stops within about
+  1e-7 of that; inside ``operators.garmentcode_fits()`` so do we). Where the
+  two edges are parallel the minimum is not unique and L-BFGS-B decides.
 - The shape is moved to start at ``p``; the corner edges are cut back to the
   two points, keeping the parts away from the corner, and the shape goes in
   between: in the panel's loop the first corner edge's remainder, the shape
@@ -31,6 +33,7 @@ remainder either).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,6 +41,7 @@ from scipy.optimize import minimize
 
 from aipparel.garments.builder.draft import Draft, Seg, line
 from aipparel.garments.builder.errors import GarmentError
+from aipparel.garments.builder import operators
 from aipparel.garments.builder.operators import remembered_fit
 
 _SAME = 1e-9
@@ -73,6 +77,32 @@ def translate_chain(segs: list[Seg], delta) -> None:
 def _point(seg: Seg, t: float) -> np.ndarray:
     # a straight edge at parameter t, evaluated as svgpathtools does
     return seg.start + (seg.end - seg.start) * t
+
+
+def box_least_squares(a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+    """The t in [0, 1]^2 minimising |a t - b|^2 (a: 2x2), or None where the
+    columns of ``a`` are parallel (no unique minimum)."""
+    det = a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]
+    if abs(det) <= 1e-12 * np.linalg.norm(a[:, 0]) * np.linalg.norm(a[:, 1]):
+        return None
+    free = np.linalg.solve(a, b)
+    if np.all((free >= 0.0) & (free <= 1.0)):
+        return free
+    # a convex quadratic: the minimum over the box lies on its boundary
+    best, best_cost = None, math.inf
+    for k in (0, 1):
+        other = 1 - k
+        col, rest = a[:, other], a[:, k]
+        for fixed in (0.0, 1.0):
+            r = b - rest * fixed
+            t = min(max(float(col @ r) / float(col @ col), 0.0), 1.0)
+            cand = np.empty(2)
+            cand[k], cand[other] = fixed, t
+            diff = a @ cand - b
+            cost = float(diff @ diff)
+            if cost < best_cost:
+                best, best_cost = cand, cost
+    return best
 
 
 @dataclass
@@ -112,10 +142,17 @@ def cut_corner(shape: list[Seg], draft: Draft, corner: list[Seg]) -> CornerCut:
         diff = _point(upper, t[1]) - _point(lower, t[0])
         return float((diff[0] - opening[0]) ** 2 + (diff[1] - opening[1]) ** 2)
 
+    def lbfgsb() -> np.ndarray:
+        return minimize(misfit, [0.5, 0.5], bounds=[(0, 1), (0, 1)]).x
+
     inputs = (lower.start, lower.end, upper.start, upper.end, opening)
-    x = remembered_fit(
-        "corner", inputs, lambda: minimize(misfit, [0.5, 0.5], bounds=[(0, 1), (0, 1)]).x
-    )
+    if operators._EXACT[0]:
+        x = remembered_fit("corner-exact", inputs, lbfgsb)
+    else:
+        a = np.column_stack([lower.start - lower.end, upper.end - upper.start])
+        x = box_least_squares(a, opening - upper.start + lower.start)
+        if x is None:
+            x = remembered_fit("corner", inputs, lbfgsb)
     t_lower, t_upper = (float(v) for v in x)
     translate_chain(piece, _point(lower, t_lower) - piece[0].start)
 

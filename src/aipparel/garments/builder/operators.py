@@ -44,6 +44,25 @@ from aipparel.garments.builder.errors import GarmentError
 _FITS: dict[tuple, np.ndarray] = {}
 
 
+_EXACT = [False]
+
+
+class garmentcode_fits:  # noqa: N801 - used as a context manager, like a function
+    """Within this block, tangent fits follow GarmentCode's numerics to the last
+    bit they can (slow; see the notes above)."""
+
+    def __enter__(self):
+        self._before = _EXACT[0]
+        _EXACT[0] = True
+        _FITS.clear()
+        return self
+
+    def __exit__(self, *exc):
+        _EXACT[0] = self._before
+        _FITS.clear()
+        return False
+
+
 def remembered_fit(kind: str, inputs: tuple, solve) -> np.ndarray:
     """``solve()``'s result (an array), computed once per exact ``inputs``."""
     key = (kind, *(v.tobytes() if isinstance(v, np.ndarray) else v for v in inputs))
@@ -68,25 +87,45 @@ def unit(v: np.ndarray) -> np.ndarray:
     return v / n if n > 0 else v
 
 
+def _unit_misfit(v: np.ndarray, target: np.ndarray) -> tuple[float, np.ndarray]:
+    """|v/|v| - target|^2 and its gradient by v."""
+    n = math.hypot(v[0], v[1])
+    u = v / n
+    r = u - target
+    return float(r @ r), 2 * (r - u * float(u @ r)) / n
+
+
 def curve_from_tangents(start, end, tan0=None, tan1=None, guess=(0.5, 0.0)) -> Seg:
     """A quadratic from ``start`` to ``end`` whose end tangents match the targets."""
     t0 = None if tan0 is None else unit(to_rel(start, end, np.asarray(tan0, dtype=float)))
     t1 = None if tan1 is None else unit(to_rel(start, end, np.asarray(tan1, dtype=float)))
+    far = np.array([1.0, 0.0])
 
     def cost(cp: np.ndarray) -> float:
         out = 0.0
         if t0 is not None:
             out += float(np.sum((unit(cp) - t0) ** 2))
         if t1 is not None:
-            out += float(np.sum((unit(np.array([1.0, 0.0]) - cp) - t1) ** 2))
+            out += float(np.sum((unit(far - cp) - t1) ** 2))
         return out
 
+    def cost_and_grad(cp: np.ndarray) -> tuple[float, np.ndarray]:
+        out, grad = 0.0, np.zeros(2)
+        if t0 is not None:
+            f, g = _unit_misfit(cp, t0)
+            out, grad = out + f, grad + g
+        if t1 is not None:
+            f, g = _unit_misfit(far - cp, t1)
+            out, grad = out + f, grad - g
+        return out, grad
+
+    x0 = np.asarray(guess, dtype=float)
     inputs = (np.asarray(start, dtype=float), np.asarray(end, dtype=float))
-    inputs += (None if t0 is None else t0, None if t1 is None else t1)
-    inputs += (np.asarray(guess, dtype=float),)
-    cp = remembered_fit(
-        "tangents", inputs, lambda: minimize(cost, np.asarray(guess, dtype=float)).x
-    )
+    inputs += (None if t0 is None else t0, None if t1 is None else t1, x0)
+    if _EXACT[0]:  # GarmentCode's BFGS with finite differences
+        cp = remembered_fit("tangents-exact", inputs, lambda: minimize(cost, x0).x)
+    else:
+        cp = remembered_fit("tangents", inputs, lambda: minimize(cost_and_grad, x0, jac=True).x)
     return Seg(np.asarray(start, dtype=float), np.asarray(end, dtype=float), quad=(cp[0], cp[1]))
 
 
@@ -244,25 +283,6 @@ def add_dart(draft: Draft, shape: list[Seg], seg: Seg, offset: float, right: boo
 # - inside ``with garmentcode_fits():``, GarmentCode's own procedure, every cost
 #   evaluated in its order of operations (adaptive quadrature for the length,
 #   finite differences for the gradient): 0.05 cm median from GarmentCode's.
-
-_EXACT = [False]
-
-
-class garmentcode_fits:  # noqa: N801 - used as a context manager, like a function
-    """Within this block, tangent fits follow GarmentCode's numerics to the last
-    bit they can (slow; see the notes above)."""
-
-    def __enter__(self):
-        self._before = _EXACT[0]
-        _EXACT[0] = True
-        _FITS.clear()
-        return self
-
-    def __exit__(self, *exc):
-        _EXACT[0] = self._before
-        _FITS.clear()
-        return False
-
 
 def _complex(cp: np.ndarray) -> list[complex]:
     return [complex(p[0], p[1]) for p in cp]
