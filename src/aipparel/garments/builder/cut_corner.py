@@ -39,9 +39,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
+from aipparel.garments.builder import operators
 from aipparel.garments.builder.draft import Draft, Seg, line
 from aipparel.garments.builder.errors import GarmentError
-from aipparel.garments.builder import operators
 from aipparel.garments.builder.operators import remembered_fit
 
 _SAME = 1e-9

@@ -284,6 +284,7 @@ def add_dart(draft: Draft, shape: list[Seg], seg: Seg, offset: float, right: boo
 #   evaluated in its order of operations (adaptive quadrature for the length,
 #   finite differences for the gradient): 0.05 cm median from GarmentCode's.
 
+
 def _complex(cp: np.ndarray) -> list[complex]:
     return [complex(p[0], p[1]) for p in cp]
 
@@ -426,7 +427,9 @@ def curve_match_tangents(seg: Seg, tan0, tan1, target_len: float) -> Seg:
                 + 0.001 * x[4] ** 2
             )
 
-        solve = lambda: minimize(cost, np.zeros(5), method="L-BFGS-B").x  # noqa: E731
+        def solve() -> np.ndarray:
+            return minimize(cost, np.zeros(5), method="L-BFGS-B").x
+
     else:
         t0, t1 = (float(tan0[0]), float(tan0[1])), (float(tan1[0]), float(tan1[1]))
         cx, cy = float(chord[0]), float(chord[1])
@@ -439,11 +442,8 @@ def curve_match_tangents(seg: Seg, tan0, tan1, target_len: float) -> Seg:
             )
             return f + 0.001 * slide * slide, out
 
-        solve = lambda: (
-            minimize(  # noqa: E731
-                cost_and_grad, np.zeros(5), jac=True, method="L-BFGS-B"
-            ).x
-        )
+        def solve() -> np.ndarray:
+            return minimize(cost_and_grad, np.zeros(5), jac=True, method="L-BFGS-B").x
 
     kind = "match-exact" if _EXACT[0] else "match"
     x = remembered_fit(kind, (cp, tan0, tan1, float(target_len)), solve)
