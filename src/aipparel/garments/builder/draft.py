@@ -125,11 +125,7 @@ class Seg:
             return self.geometry().point(t[..., 0])
         if self.is_curve:
             cp = self.controls()
-            n = len(cp) - 1
-            out = 0.0
-            for k in range(n + 1):
-                out = out + math.comb(n, k) * (1 - t) ** (n - k) * t**k * cp[k]
-            return out
+            return _bernstein_sum(_bernstein(len(cp) - 1, t), cp)
         return self.start + t * (self.end - self.start)
 
     def key(self) -> tuple:
@@ -146,6 +142,19 @@ class Seg:
                 out = self.geometry().length
             else:
                 out = edge_length(self.start, self.end, self.curvature())
+            _remember(key, out)
+        return out
+
+    def area_term(self) -> float:
+        """This edge's share of twice the loop's signed area
+        (:func:`~aipparel.pattern.geometry.edge_area_term`)."""
+        if self.arc is None and not self.is_curve:
+            s, e = self.start, self.end
+            return float(s[0] * e[1] - e[0] * s[1])
+        key = ("area", *self.key())
+        out = _MEASURES.get(key)
+        if out is None:
+            out = edge_area_term(self.start, self.end, self.curvature())
             _remember(key, out)
         return out
 
@@ -195,9 +204,26 @@ def param_at_lengths(seg: Seg, shares) -> np.ndarray:
     return out.copy()
 
 
+def _bernstein(n: int, t: np.ndarray) -> list[np.ndarray]:
+    """The degree-n Bernstein weights at parameters ``t`` (shape (..., 1))."""
+    return [math.comb(n, k) * (1 - t) ** (n - k) * t**k for k in range(n + 1)]
+
+
+def _bernstein_sum(weights: list[np.ndarray], cp: np.ndarray) -> np.ndarray:
+    out = 0.0
+    for w, c in zip(weights, cp, strict=True):
+        out = out + w * c
+    return out
+
+
+_TABLE_T = np.linspace(0.0, 1.0, 4097)
+#: the Bernstein weights on the length table's parameters, for degrees 2 and 3
+_TABLE_W = {n: _bernstein(n, _TABLE_T[:, None]) for n in (2, 3)}
+
+
 def _param_at_lengths(seg: Seg, shares: np.ndarray) -> np.ndarray:
-    t = np.linspace(0.0, 1.0, 4097)
-    p = seg.at(t)
+    t = _TABLE_T
+    p = _bernstein_sum(_TABLE_W[2 if seg.quad is not None else 3], seg.controls())
     s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
     out = np.interp(shares * s[-1], s, t)
     out[shares <= 0.0] = 0.0
@@ -300,7 +326,7 @@ class Draft:
 
     def signed_area(self) -> float:
         """Exact signed area of the loop (> 0 counter-clockwise)."""
-        return 0.5 * sum(edge_area_term(s.start, s.end, s.curvature()) for s in self.segs)
+        return 0.5 * sum(s.area_term() for s in self.segs)
 
     def reverse(self) -> None:
         self.segs.reverse()
@@ -310,8 +336,13 @@ class Draft:
     def normal(self) -> np.ndarray:
         """The outward side of the fabric in 3D: +z of the local frame for a
         counter-clockwise loop, rotated."""
-        local = np.array([0.0, 0.0, 1.0 if self.signed_area() > 0 else -1.0])
-        return self.rotation.apply(local)
+        side = 1.0 if self.signed_area() > 0 else -1.0
+        cached = self.__dict__.get("_normal")
+        if cached is not None and cached[0] is self.rotation and cached[1] == side:
+            return cached[2]
+        out = self.rotation.apply(np.array([0.0, 0.0, side]))
+        self.__dict__["_normal"] = (self.rotation, side, out)
+        return out
 
     def autonorm(self) -> None:
         """GarmentCode's rule: the normal must not point towards the body axis
