@@ -342,6 +342,47 @@ _N_LEN, _N_CURV = len(_LEN_C), len(_CURV_C)
 _LEN_CW = (_LEN_C * _GL_W[:, None]).T
 
 
+def lbfgsb(fun_and_grad, x0: np.ndarray, maxiter: int = 15000, maxfun: int = 15000) -> np.ndarray:
+    """``scipy.optimize.minimize(fun_and_grad, x0, jac=True, method="L-BFGS-B").x``
+    without bounds, driving scipy's L-BFGS-B routine directly: the same iterates
+    (tests check), without the per-evaluation bookkeeping of ``minimize``, which
+    costs as much as the tangent fit's cost itself. Uses scipy's private
+    ``_lbfgsb.setulb`` (scipy is pinned); defaults as ``minimize``'s."""
+    from scipy.optimize import _lbfgsb
+
+    m, n = 10, len(x0)
+    x = np.array(x0, dtype=np.float64)
+    f = np.array(0.0, dtype=np.float64)
+    g = np.zeros(n, dtype=np.float64)
+    bounds = np.zeros(n, np.float64)
+    nbd = np.zeros(n, np.int32)
+    wa = np.zeros(2 * m * n + 5 * n + 11 * m * m + 8 * m, np.float64)
+    iwa = np.zeros(3 * n, np.int32)
+    task, ln_task = np.zeros(2, np.int32), np.zeros(2, np.int32)
+    lsave, isave, dsave = np.zeros(4, np.int32), np.zeros(44, np.int32), np.zeros(29, np.float64)
+    factr = 2.2204460492503131e-09 / np.finfo(float).eps
+    nfev = iterations = 0
+    last_x = None
+    while True:
+        _lbfgsb.setulb(
+            m, x, bounds, bounds, nbd, f, g, factr, 1e-5, wa, iwa, task, lsave, isave, dsave,
+            20, ln_task,
+        )  # fmt: skip
+        if task[0] == 3:
+            if last_x is None or not np.array_equal(x, last_x):
+                last_x = x.copy()
+                f, g = fun_and_grad(last_x)
+                f, g = float(f), np.array(g, dtype=np.float64)
+                nfev += 1
+        elif task[0] == 1:
+            iterations += 1
+            if iterations >= maxiter or nfev > maxfun:
+                break
+        else:
+            break
+    return last_x if last_x is not None else x
+
+
 def match_cost(p: np.ndarray, t0, t1, target_len: float) -> tuple[float, np.ndarray]:
     """GarmentCode's tangent-fit cost of the cubic with control points ``p`` (4x2)
     without the slide term, and its gradient by ``p`` (4x2). ``t0``/``t1`` are
@@ -443,7 +484,7 @@ def curve_match_tangents(seg: Seg, tan0, tan1, target_len: float) -> Seg:
             return f + 0.001 * slide * slide, out
 
         def solve() -> np.ndarray:
-            return minimize(cost_and_grad, np.zeros(5), jac=True, method="L-BFGS-B").x
+            return lbfgsb(cost_and_grad, np.zeros(5))
 
     kind = "match-exact" if _EXACT[0] else "match"
     x = remembered_fit(kind, (cp, tan0, tan1, float(target_len)), solve)
@@ -453,6 +494,7 @@ def curve_match_tangents(seg: Seg, tan0, tan1, target_len: float) -> Seg:
 __all__ = [
     "add_dart",
     "garmentcode_fits",
+    "lbfgsb",
     "match_cost",
     "remembered_fit",
     "cubic_length",
