@@ -5,12 +5,15 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from typer.testing import CliRunner
 
 from aipparel.cli import app
 from aipparel.garments import DesignSpace
+from aipparel.garments.builder import GarmentError, build
+from aipparel.garments.sampling import sample
 from aipparel.garments.generate import Tally, generate, reason_kind
 from aipparel.pattern import from_spec, load_pattern, validate
 
@@ -160,3 +163,41 @@ def test_sample_folders_read_as_garmentcodedata(tmp_path):
         on_disk = load_pattern(out / r.id / f"{r.id}_specification.json")
         assert r.pattern().same_as(on_disk)
         assert r.design == SPACE.to_values(r.design) and r.title and r.front_png
+
+
+def test_refusing_folded_torsos_early_changes_no_verdict(monkeypatch):
+    """The bodice refuses a torso folded clearly over itself before the rest of
+    the garment is built; the final check would refuse each of those designs too,
+    and no design it accepts is refused early."""
+    import aipparel.garments.builder.shirt as shirt
+
+    space = DesignSpace.default()
+    rng = np.random.default_rng(11)
+    designs = [sample(space, rng) for _ in range(120)]
+
+    def verdicts() -> list[bool]:
+        out = []
+        for d in designs:
+            try:
+                build(d)
+                out.append(True)
+            except GarmentError:
+                out.append(False)
+        return out
+
+    real, caught = shirt._refuse_folded, []
+
+    def counting(*torsos):
+        try:
+            real(*torsos)
+        except GarmentError:
+            caught.append(torsos)
+            raise
+
+    monkeypatch.setattr(shirt, "_refuse_folded", counting)
+    early = verdicts()
+    monkeypatch.setattr(shirt, "_refuse_folded", lambda *torsos: None)
+    late = verdicts()
+    assert early == late
+    assert len(caught) >= 10  # the early refusal did happen
+    assert 30 < late.count(False) < 90  # a fair share of the draws is refused

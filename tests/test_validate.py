@@ -8,6 +8,7 @@ import pytest
 
 from aipparel.demo import flared_skirt
 from aipparel.pattern import Edge, Panel, Pattern, Stitch, StitchSide, is_valid, validate
+from aipparel.pattern.validate import FOLD_FRACTION, fold_share
 
 
 def _codes(pattern: Pattern) -> dict[str, list]:
@@ -86,6 +87,11 @@ def test_bow_tie_is_an_error_and_a_graze_is_a_sliver():
     assert "self_intersection" not in codes
     (f,) = codes["outline_sliver"]
     assert f.severity == "warning"
+    # the share folded over: a bow tie's two triangles (25 cm^2 each) cover 50 cm^2
+    # and its signed area cancels, so half of it is folded; the sliver's 0.005 cm^2
+    assert fold_share(bow) == pytest.approx(0.5)
+    assert 0 < fold_share(graze) < FOLD_FRACTION
+    assert fold_share(_rect("r", 10, 10)) == 0.0
 
 
 def test_panel_order_findings():

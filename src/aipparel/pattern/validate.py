@@ -250,12 +250,10 @@ def _crossings(name: str, panel: Panel, outline: np.ndarray) -> list[Finding]:
     neighbouring edge (4 of its 1,500 reference patterns, each under 1 cm^2) and
     simulators cope with them.
     """
-    if shapely.is_simple(shapely.LinearRing(outline)):
+    fold = _fold(outline)
+    if fold is None:
         return []
-    x, y = outline[:, 0], outline[:, 1]
-    net = abs(float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)) / 2)
-    covered = float(shapely.make_valid(shapely.Polygon(outline)).area)
-    folded = max(covered - net, 0.0) / 2
+    folded, covered = fold
     pair = _first_crossing(panel)
     what = f"edges {pair[0]} and {pair[1]} cross" if pair else "the outline crosses itself"
     base = panel_path(name)
@@ -280,6 +278,27 @@ def _crossings(name: str, panel: Panel, outline: np.ndarray) -> list[Finding]:
             path,
         )
     ]
+
+
+def _fold(outline: np.ndarray) -> tuple[float, float] | None:
+    """(area folded over, area covered) of a self-crossing outline; None if simple."""
+    if shapely.is_simple(shapely.LinearRing(outline)):
+        return None
+    x, y = outline[:, 0], outline[:, 1]
+    net = abs(float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)) / 2)
+    covered = float(shapely.make_valid(shapely.Polygon(outline)).area)
+    return max(covered - net, 0.0) / 2, covered
+
+
+def fold_share(panel: Panel) -> float:
+    """The share of a panel's covered area that its outline folds over itself:
+    0 for a simple outline; ``self_intersection`` is an error above
+    ``FOLD_FRACTION``."""
+    fold = _fold(panel_outline(panel))
+    if fold is None:
+        return 0.0
+    folded, covered = fold
+    return folded / covered if covered > 0 else math.inf
 
 
 def _first_crossing(panel: Panel) -> tuple[int, int] | None:
@@ -461,4 +480,12 @@ def summarize(findings: list[Finding]) -> dict[str, int]:
     return dict(sorted(counts.items()))
 
 
-__all__ = ["Finding", "validate", "is_valid", "structural_errors", "summarize"]
+__all__ = [
+    "FOLD_FRACTION",
+    "Finding",
+    "fold_share",
+    "is_valid",
+    "structural_errors",
+    "summarize",
+    "validate",
+]

@@ -71,7 +71,9 @@ from aipparel.garments.builder.draft import (
     lerp,
     place_by_interface,
 )
+from aipparel.garments.builder.errors import GarmentError
 from aipparel.garments.builder.sleeves import build_sleeve
+from aipparel.pattern.validate import FOLD_FRACTION, fold_share
 
 FRONT_Z, BACK_Z = 30.0, -25.0
 
@@ -201,6 +203,18 @@ def _collar(name: str, body: dict, d: dict, front: Torso, back: Torso, half: Hal
         seg.label = f"{name}_collar"
 
 
+def _refuse_folded(*torsos: Torso) -> None:
+    """Refuse now a torso whose armhole or neckline cut folded it clearly over
+    itself (twice the share ``validate`` allows): the final check on the whole
+    pattern would refuse it too, and the rest of the garment need not be built.
+    Margins closer than that are left to the final check, which sees the edges
+    after the seams have split them."""
+    for torso in torsos:
+        if fold_share(torso.draft.to_panel()) > 2 * FOLD_FRACTION:
+            name = torso.draft.name
+            raise GarmentError(f"rejected: self-intersecting panel {name} (self_intersection)")
+
+
 def build_half(name: str, body: dict, design: dict, fitted: bool) -> Half:
     """One bodice half (GarmentCode's ``BodiceHalf``), not yet mirrored."""
     if fitted:
@@ -219,6 +233,7 @@ def build_half(name: str, body: dict, design: dict, fitted: bool) -> Half:
     else:
         _sleeves(name, body, d, front, back, half)
         _collar(name, body, d, front, back, half)
+        _refuse_folded(front, back)
         half.seams += connect(
             Interface.of(front.draft, front.groups["shoulder"]),
             Interface.of(back.draft, back.groups["shoulder"]),
