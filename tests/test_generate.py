@@ -13,8 +13,8 @@ from typer.testing import CliRunner
 from aipparel.cli import app
 from aipparel.garments import DesignSpace
 from aipparel.garments.builder import GarmentError, build
-from aipparel.garments.sampling import sample
 from aipparel.garments.generate import Tally, generate, reason_kind
+from aipparel.garments.sampling import sample
 from aipparel.pattern import from_spec, load_pattern, validate
 
 runner = CliRunner()
