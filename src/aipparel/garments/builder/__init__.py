@@ -177,6 +177,15 @@ def assemble(body: dict, d: Mapping) -> tuple[list[Part], list, float]:
     return parts, seams, sum(p.length for p in parts)
 
 
+def clear_memos() -> None:
+    """Forget the remembered fits and edge measures (results never depend on
+    them; benchmarks clear them between runs)."""
+    from aipparel.garments.builder import draft, operators
+
+    operators._FITS.clear()
+    draft._MEASURES.clear()
+
+
 def build(design: Any, body: Mapping | str | os.PathLike | None = None) -> Pattern:
     """The sewing pattern of ``design`` on ``body``: a mapping of measurements, a
     body YAML file in GarmentCode's schema, or None for ``mean_all``."""
@@ -221,5 +230,6 @@ __all__ = [
     "assemble",
     "build",
     "check_design",
+    "clear_memos",
     "implemented",
 ]

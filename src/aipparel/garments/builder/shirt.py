@@ -215,8 +215,10 @@ def _refuse_folded(*torsos: Torso) -> None:
             raise GarmentError(f"rejected: self-intersecting panel {name} (self_intersection)")
 
 
-def build_half(name: str, body: dict, design: dict, fitted: bool) -> Half:
-    """One bodice half (GarmentCode's ``BodiceHalf``), not yet mirrored."""
+def build_half(name: str, body: dict, design: dict, fitted: bool, check_folds: bool = True) -> Half:
+    """One bodice half (GarmentCode's ``BodiceHalf``), not yet mirrored.
+    ``check_folds=False`` skips the early fold check (a symmetric top's left half
+    folds exactly where its right half does)."""
     if fitted:
         front, back = fitted_front(f"{name}_ftorso", body), fitted_back(f"{name}_btorso", body)
     else:
@@ -233,7 +235,8 @@ def build_half(name: str, body: dict, design: dict, fitted: bool) -> Half:
     else:
         _sleeves(name, body, d, front, back, half)
         _collar(name, body, d, front, back, half)
-        _refuse_folded(front, back)
+        if check_folds:
+            _refuse_folded(front, back)
         half.seams += connect(
             Interface.of(front.draft, front.groups["shoulder"]),
             Interface.of(back.draft, back.groups["shoulder"]),
@@ -285,7 +288,9 @@ def build_shirt(body: dict, design: dict, fitted: bool) -> Part:
         right_d = copy.deepcopy(design)
         right_d["collar"]["component"]["style"] = None
     right = build_half("right", body, right_d, fitted)
-    left = build_half("left", body, left_design(design), fitted)
+    left = build_half(
+        "left", body, left_design(design), fitted, check_folds=design["left"]["enable_asym"]
+    )
     for draft in left.drafts:
         draft.mirror()
 
