@@ -74,7 +74,13 @@ def show(value: Any) -> str:
         return repr(value)
 
 
+_PLAIN_KINDS = {float: "float", bool: "bool", int: "int", str: "str", dict: "mapping"}
+
+
 def _kind(value: Any) -> str:
+    plain = _PLAIN_KINDS.get(type(value))
+    if plain is not None:
+        return plain
     if value is None:
         return "null"
     if isinstance(value, bool | np.bool_):

@@ -429,7 +429,7 @@ class Draft:
         n = len(self.segs)
         edges = [Edge(i, (i + 1) % n, s.curvature(), s.label) for i, s in enumerate(self.segs)]
         rotation = (0.0, 0.0, 0.0)
-        if not np.allclose(self.rotation.as_quat(), [0.0, 0.0, 0.0, 1.0], atol=0.0, rtol=0.0):
+        if self.rotation.as_quat().tolist() != [0.0, 0.0, 0.0, 1.0]:
             rotation = tuple(float(c) for c in _euler(self.rotation, degrees=True))
         return Panel(
             self.name,
@@ -538,7 +538,11 @@ class Interface:
         return lengths / lengths.sum()
 
     def bbox(self) -> tuple[np.ndarray, np.ndarray]:
-        pts = np.vstack([d.to_3d(s.points()) for d, s in self.items])
+        # one placement per panel (each point is placed on its own, so the same)
+        by_draft: dict[int, tuple[Draft, list[np.ndarray]]] = {}
+        for d, s in self.items:
+            by_draft.setdefault(id(d), (d, []))[1].append(s.points())
+        pts = np.vstack([d.to_3d(np.vstack(p)) for d, p in by_draft.values()])
         return pts.min(axis=0), pts.max(axis=0)
 
     def substitute(self, i: int, segs: list[Seg], draft: Draft) -> None:
@@ -681,9 +685,11 @@ def stitch_interfaces(one, two) -> list[Seam]:
 
 
 def _matching(one: Interface, two: Interface, tol: float = 0.05) -> bool:
-    return len(one) == len(two) and np.allclose(
-        one.projecting_fractions(), two.projecting_fractions(), atol=tol
-    )
+    if len(one) != len(two):
+        return False
+    # np.allclose(a, b, atol=tol) without its overhead: |a - b| <= tol + 1e-5 |b|
+    a, b = one.projecting_fractions(), two.projecting_fractions()
+    return bool(np.all(np.abs(a - b) <= tol + 1e-5 * np.abs(b)))
 
 
 def _split_to_fractions(inter: Interface, targets, tol: float) -> None:
