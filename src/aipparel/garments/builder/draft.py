@@ -218,12 +218,12 @@ def _bernstein_sum(weights: list[np.ndarray], cp: np.ndarray) -> np.ndarray:
 
 _TABLE_T = np.linspace(0.0, 1.0, 4097)
 #: the Bernstein weights on the length table's parameters, for degrees 2 and 3
-_TABLE_W = {n: _bernstein(n, _TABLE_T[:, None]) for n in (2, 3)}
+_TABLE_W = {n: np.hstack(_bernstein(n, _TABLE_T[:, None])) for n in (2, 3)}
 
 
 def _param_at_lengths(seg: Seg, shares: np.ndarray) -> np.ndarray:
     t = _TABLE_T
-    p = _bernstein_sum(_TABLE_W[2 if seg.quad is not None else 3], seg.controls())
+    p = _TABLE_W[2 if seg.quad is not None else 3] @ seg.controls()
     s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
     out = np.interp(shares * s[-1], s, t)
     out[shares <= 0.0] = 0.0
@@ -337,12 +337,15 @@ class Draft:
         """The outward side of the fabric in 3D: +z of the local frame for a
         counter-clockwise loop, rotated."""
         side = 1.0 if self.signed_area() > 0 else -1.0
-        cached = self.__dict__.get("_normal")
-        if cached is not None and cached[0] is self.rotation and cached[1] == side:
-            return cached[2]
-        out = self.rotation.apply(np.array([0.0, 0.0, side]))
-        self.__dict__["_normal"] = (self.rotation, side, out)
-        return out
+        return side * self._matrix()[:, 2]
+
+    def _matrix(self) -> np.ndarray:
+        """The rotation as a matrix, kept while the rotation object stays."""
+        cached = self.__dict__.get("_rot")
+        if cached is None or cached[0] is not self.rotation:
+            cached = (self.rotation, self.rotation.as_matrix())
+            self.__dict__["_rot"] = cached
+        return cached[1]
 
     def autonorm(self) -> None:
         """GarmentCode's rule: the normal must not point towards the body axis
@@ -394,8 +397,10 @@ class Draft:
             s.end = s.end + d
 
     def to_3d(self, pts) -> np.ndarray:
+        """Local 2D points placed in 3D (rotated, then translated)."""
         pts = np.atleast_2d(np.asarray(pts, dtype=float))
-        return self.rotation.apply(np.column_stack([pts, np.zeros(len(pts))])) + self.translation
+        m = self._matrix()
+        return pts[:, :1] * m[:, 0] + pts[:, 1:2] * m[:, 1] + self.translation
 
     def bbox2d(self) -> tuple[np.ndarray, np.ndarray]:
         pts = np.vstack([s.points() for s in self.segs])
