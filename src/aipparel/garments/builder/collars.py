@@ -313,31 +313,14 @@ def _hood(
 
 
 def _no_panels(design: dict) -> Part:
-    c = design["collar"]
-    front = neckline(
-        c["f_collar"],
-        c["fc_depth"],
-        c["width"],
-        c["fc_angle"],
-        c["f_flip_curve"],
-        (c["f_bezier_x"], c["f_bezier_y"]),
-    )
-    back = neckline(
-        c["b_collar"],
-        c["bc_depth"],
-        c["width"],
-        c["bc_angle"],
-        c["b_flip_curve"],
-        (c["b_bezier_x"], c["b_bezier_y"]),
-    )
+    front, back = neckline_shapes(design)
     return Part([], {"front_proj": _shape(front), "back_proj": _shape(back)})
 
 
 def _turtle(tag: str, body: dict, design: dict) -> Part:
     c = design["collar"]
     depth = c["component"]["depth"]
-    f_shape = _circle_neck(c["fc_depth"], c["width"])
-    b_shape = _circle_neck(c["bc_depth"], c["width"])
+    f_shape, b_shape = neckline_shapes(design)
     f_len, b_len = _chain_length(f_shape), _chain_length(b_shape)
     level = body["height"] - body["head_l"] + depth
     front, fs = _band(f"{tag}_collar_front", f_len, depth)
@@ -361,9 +344,7 @@ def _simple_lapel(tag: str, body: dict, design: dict) -> Part:
     c = design["collar"]
     depth = c["component"]["depth"]
     standing = c["component"]["lapel_standing"]
-    # GarmentCode passes the angle and flip only: a quadratic front keeps its defaults
-    f_shape = neckline(c["f_collar"], c["fc_depth"], c["width"], c["fc_angle"], c["f_flip_curve"])
-    b_shape = _circle_neck(c["bc_depth"], c["width"])
+    f_shape, b_shape = neckline_shapes(design)
     f_len, b_len = _chain_length(f_shape), _chain_length(b_shape)
     level = body["height"] - body["head_l"] + 2 * depth
 
@@ -395,8 +376,7 @@ def _simple_lapel(tag: str, body: dict, design: dict) -> Part:
 
 def _hood2(tag: str, body: dict, design: dict) -> Part:
     c = design["collar"]
-    f_shape = _circle_neck(c["fc_depth"], c["width"])
-    b_shape = _circle_neck(c["bc_depth"], c["width"])
+    f_shape, b_shape = neckline_shapes(design)
     f_len, b_len = _chain_length(f_shape), _chain_length(b_shape)
     hood, hs = _hood(f"{tag}_hood", c, c["component"], body["head_l"], f_len, b_len)
     hood.rotate_by(Rotation.from_euler("XYZ", [0, -90, 0], degrees=True))
@@ -409,6 +389,38 @@ def _hood2(tag: str, body: dict, design: dict) -> Part:
         "bottom": Interface.of(hood, [hs["back"], hs["front"]]).reverse(),
     }
     return Part([hood], interfaces, [], length=hood.length())
+
+
+def neckline_shapes(design: dict) -> tuple[list[Seg], list[Seg]]:
+    """The front and back neckline shapes the torso is cut with (the collar's
+    ``front_proj`` and ``back_proj``): the turtle and the hood sit on circular
+    necklines, the lapel on a circular back, and without panels both follow the
+    design's neckline parameters."""
+    c = design["collar"]
+    style = c["component"]["style"]
+    if style in ("Turtle", "Hood2Panels"):
+        return _circle_neck(c["fc_depth"], c["width"]), _circle_neck(c["bc_depth"], c["width"])
+    if style == "SimpleLapel":
+        # GarmentCode passes the angle and flip only: a quadratic front keeps its defaults
+        front = neckline(c["f_collar"], c["fc_depth"], c["width"], c["fc_angle"], c["f_flip_curve"])
+        return front, _circle_neck(c["bc_depth"], c["width"])
+    front = neckline(
+        c["f_collar"],
+        c["fc_depth"],
+        c["width"],
+        c["fc_angle"],
+        c["f_flip_curve"],
+        (c["f_bezier_x"], c["f_bezier_y"]),
+    )
+    back = neckline(
+        c["b_collar"],
+        c["bc_depth"],
+        c["width"],
+        c["bc_angle"],
+        c["b_flip_curve"],
+        (c["b_bezier_x"], c["b_bezier_y"]),
+    )
+    return front, back
 
 
 def build_collar(name: str, body: dict, design: dict) -> Part:
@@ -435,4 +447,5 @@ __all__ = [
     "adjust_collar_params",
     "build_collar",
     "neckline",
+    "neckline_shapes",
 ]

@@ -59,7 +59,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from aipparel.garments.builder.bodice import Torso, fitted_back, fitted_front, tee_back, tee_front
-from aipparel.garments.builder.collars import build_collar
+from aipparel.garments.builder.collars import build_collar, neckline_shapes
 from aipparel.garments.builder.cut_corner import cut_corner
 from aipparel.garments.builder.draft import (
     Draft,
@@ -72,7 +72,7 @@ from aipparel.garments.builder.draft import (
     place_by_interface,
 )
 from aipparel.garments.builder.errors import GarmentError
-from aipparel.garments.builder.sleeves import build_sleeve
+from aipparel.garments.builder.sleeves import armhole, sleeve_part
 from aipparel.pattern.validate import FOLD_FRACTION, fold_share
 
 FRONT_Z, BACK_Z = 30.0, -25.0
@@ -167,10 +167,11 @@ def _cut(torso: Torso, shape: list[Seg], corner: str) -> list[Seg]:
     return cut.inserted
 
 
-def _sleeves(name: str, body: dict, d: dict, front: Torso, back: Torso, half: Half) -> None:
-    sleeve = build_sleeve(name, body, d, front.get_width, back.get_width)
-    f_arm = _cut(front, sleeve.interfaces["in_front_shape"].segs, "shoulder_corner")
-    b_arm = _cut(back, sleeve.interfaces["in_back_shape"].segs, "shoulder_corner")
+def _attach_sleeve(
+    name: str, body: dict, d: dict, sleeve: Part, front: Torso, back: Torso, cuts, half: Half
+) -> None:
+    """The sleeve's panels and seams, sewn into the armhole the torso was cut with."""
+    f_arm, b_arm = cuts
     half.drafts += sleeve.drafts
     half.seams += sleeve.stitches
     if not d["sleeve"]["sleeveless"]:
@@ -187,10 +188,9 @@ def _sleeves(name: str, body: dict, d: dict, front: Torso, back: Torso, half: Ha
         seg.label = f"{name}_armhole"
 
 
-def _collar(name: str, body: dict, d: dict, front: Torso, back: Torso, half: Half) -> None:
-    collar = build_collar(name, body, d)
-    f_neck = _cut(front, collar.interfaces["front_proj"].segs, "collar_corner")
-    b_neck = _cut(back, collar.interfaces["back_proj"].segs, "collar_corner")
+def _attach_collar(name: str, collar: Part, front: Torso, back: Torso, cuts, half: Half) -> None:
+    """The collar's panels and seams, sewn into the neckline the torso was cut with."""
+    f_neck, b_neck = cuts
     half.drafts += collar.drafts
     half.seams += collar.stitches
     if "bottom" in collar.interfaces:
@@ -233,10 +233,23 @@ def build_half(name: str, body: dict, design: dict, fitted: bool, check_folds: b
     if d["shirt"]["strapless"] and fitted:
         _strapless(body, d, front, back)
     else:
-        _sleeves(name, body, d, front, back, half)
-        _collar(name, body, d, front, back, half)
+        # the torso is cut for the armhole and the neckline first: a torso that
+        # folds over itself is refused before the sleeve's and the hood's fitted
+        # curves are made
+        arm = armhole(body, d, front.get_width, back.get_width)
+        arm_cuts = (
+            _cut(front, arm.interfaces["in_front_shape"].segs, "shoulder_corner"),
+            _cut(back, arm.interfaces["in_back_shape"].segs, "shoulder_corner"),
+        )
+        f_neck, b_neck = neckline_shapes(d)
+        neck_cuts = (
+            _cut(front, f_neck, "collar_corner"),
+            _cut(back, b_neck, "collar_corner"),
+        )
         if check_folds:
             _refuse_folded(front, back)
+        _attach_sleeve(name, body, d, sleeve_part(name, body, d, arm), front, back, arm_cuts, half)
+        _attach_collar(name, build_collar(name, body, d), front, back, neck_cuts, half)
         half.seams += connect(
             Interface.of(front.draft, front.groups["shoulder"]),
             Interface.of(back.draft, back.groups["shoulder"]),

@@ -101,6 +101,7 @@ of its bounding box); panels are labelled ``arm``.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -335,16 +336,22 @@ def _rotate_part(drafts: list[Draft], rotation: Rotation) -> None:
         d.translate_by(rotation.apply(rel) - rel)
 
 
-def build_sleeve(
-    name: str, body: dict, design: dict, front_w, back_w, *, attach_cuff: bool = True
-) -> Part:
-    """GarmentCode's ``Sleeve`` for one bodice half (``name``: ``right`` or
-    ``left``); see the module notes for what the caller does with it.
-    ``attach_cuff=False`` leaves a design's cuff out (the sleeve panels are the
-    same: they are shortened for the cuff either way)."""
+@dataclass
+class Armhole:
+    """What the torso needs of a sleeve before the sleeve exists: the widths the
+    sleeve is built for and the shapes its armhole cuts (``in_front_shape`` and
+    ``in_back_shape`` interfaces, without panels)."""
+
+    front_w: float
+    back_w: float
+    interfaces: dict[str, Interface]
+
+
+def armhole(body: dict, design: dict, front_w, back_w) -> Armhole:
+    """The armhole shapes of a sleeve on torso widths ``front_w``/``back_w`` (numbers,
+    or callables of the connecting width, evaluated now)."""
     sd = design["sleeve"]
     balance = body["_base_sleeve_balance"] / 2
-    rest = max(math.radians(sd["sleeve_angle"]), math.radians(body["_shoulder_incl"]))
     width = sd["connecting_width"]
     front_w = front_w(width) if callable(front_w) else front_w
     back_w = back_w(width) if callable(back_w) else back_w
@@ -358,8 +365,21 @@ def build_sleeve(
             [(None, s) for s in armhole_shape(kind, back_w - balance, width, smoothing)]
         ),
     }
+    return Armhole(front_w, back_w, interfaces)
+
+
+def sleeve_part(
+    name: str, body: dict, design: dict, arm: Armhole, *, attach_cuff: bool = True
+) -> Part:
+    """The sleeve's panels for an :func:`armhole` (no panels when sleeveless)."""
+    sd = design["sleeve"]
+    interfaces = dict(arm.interfaces)
     if sd["sleeveless"]:
         return Part([], interfaces)
+    balance = body["_base_sleeve_balance"] / 2
+    rest = max(math.radians(sd["sleeve_angle"]), math.radians(body["_shoulder_incl"]))
+    width = sd["connecting_width"]
+    front_w, back_w = arm.front_w, arm.back_w
 
     mix = sd["opening_dir_mix"]
     front = sleeve_opening(front_w - balance, width, rest, mix)
@@ -385,3 +405,16 @@ def build_sleeve(
     for d in drafts:
         d.label = "arm"
     return Part(drafts, interfaces, stitches, length)
+
+
+def build_sleeve(
+    name: str, body: dict, design: dict, front_w, back_w, *, attach_cuff: bool = True
+) -> Part:
+    """GarmentCode's ``Sleeve`` for one bodice half (``name``: ``right`` or
+    ``left``); see the module notes for what the caller does with it.
+    ``attach_cuff=False`` leaves a design's cuff out (the sleeve panels are the
+    same: they are shortened for the cuff either way). The bodice builds it in
+    two steps, :func:`armhole` and :func:`sleeve_part`, to cut the torso first."""
+    return sleeve_part(
+        name, body, design, armhole(body, design, front_w, back_w), attach_cuff=attach_cuff
+    )
