@@ -96,6 +96,12 @@ def _kind(value: Any) -> str:
     return type(value).__name__
 
 
+def copy_values(design: Mapping) -> dict:
+    """A copy of a design in values form (nested dicts of plain values): what
+    ``copy.deepcopy`` gives for it, at a fraction of the cost."""
+    return {k: copy_values(v) if isinstance(v, dict) else v for k, v in design.items()}
+
+
 def same_value(a: Value, b: Any) -> bool:
     """Option equality that keeps ``true`` apart from ``1`` and ``"1"``."""
     ka, kb = _kind(a), _kind(b)
@@ -121,6 +127,7 @@ class Parameter:
     default_prob: float | None = None
     _options: tuple[Value, ...] = field(init=False, repr=False, compare=False)
     _others: tuple[Value, ...] = field(init=False, repr=False, compare=False)
+    _strings: frozenset = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         options: tuple[Value, ...] = ()
@@ -131,6 +138,7 @@ class Parameter:
         object.__setattr__(self, "_options", options)
         others = tuple(o for o in options if not same_value(o, self.default))
         object.__setattr__(self, "_others", others)
+        object.__setattr__(self, "_strings", frozenset(o for o in options if type(o) is str))
 
     @property
     def numeric(self) -> bool:
@@ -154,6 +162,8 @@ class Parameter:
 
     def problem(self, value: Any) -> str | None:
         """Why ``value`` is not a value of this parameter, or ``None`` if it is."""
+        if type(value) is str and value in self._strings:
+            return None  # the common case, decided without the general rules below
         kind = _kind(value)
         if self.numeric:
             lo, hi = self.range
@@ -337,7 +347,6 @@ class DesignSpace:
         if not isinstance(design, Mapping):
             return {}, [DesignError("", f"expected a mapping of parameters, got {_kind(design)}")]
         self._walk(_unwrap(design), "", found, errors)
-        order = {path: i for i, path in enumerate(self._by_path)}
         flat: dict[str, Value] = {}
         for p in self.parameters:
             if p.path in found:
@@ -347,11 +356,14 @@ class DesignSpace:
             else:
                 flat[p.path] = p.default
 
-        def rank(err: DesignError) -> tuple[int, str]:
-            base = err.path if err.path in order else err.path.rsplit(".", 1)[0]
-            return (order.get(base, len(order)), err.path)
+        if errors:
+            order = {path: i for i, path in enumerate(self._by_path)}
 
-        errors.sort(key=rank)
+            def rank(err: DesignError) -> tuple[int, str]:
+                base = err.path if err.path in order else err.path.rsplit(".", 1)[0]
+                return (order.get(base, len(order)), err.path)
+
+            errors.sort(key=rank)
         return flat, errors
 
     def _walk(self, node: Mapping, prefix: str, found: dict, errors: list[DesignError]) -> None:

@@ -96,7 +96,6 @@ edges, not on any panel (their draft is None; take ``.segs``).
 
 from __future__ import annotations
 
-import copy
 import math
 
 import numpy as np
@@ -116,6 +115,7 @@ from aipparel.garments.builder.draft import (
 )
 from aipparel.garments.builder.errors import GarmentError
 from aipparel.garments.builder.operators import curve_match_tangents
+from aipparel.garments.design import copy_values
 
 NECKLINES = (
     "CircleNeckHalf",
@@ -250,7 +250,7 @@ def adjust_collar_params(
     edge). GarmentCode reads both off its torso panels; the hood's curves are
     sensitive enough that these should be computed in its order of operations
     (e.g. the shirt's ``get_width(0)`` as ``shoulder_w / 2 + width - shoulder_w / 2``)."""
-    out = copy.deepcopy(design)
+    out = copy_values(design)
     c = out["collar"]
     neck = body["neck_w"]
     w = c["width"]

@@ -52,7 +52,6 @@ as GarmentCode does: a piece split off by a later stitch keeps no label.
 
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import dataclass, field
 
@@ -73,6 +72,7 @@ from aipparel.garments.builder.draft import (
 )
 from aipparel.garments.builder.errors import GarmentError
 from aipparel.garments.builder.sleeves import armhole, sleeve_part
+from aipparel.garments.design import copy_values
 from aipparel.pattern.validate import FOLD_FRACTION, fold_share
 
 FRONT_Z, BACK_Z = 30.0, -25.0
@@ -95,7 +95,7 @@ def _tan(body: dict) -> float:
 
 def dependent_params(body: dict, design: dict, front: Torso, back: Torso) -> dict:
     """A copy of ``design`` with the sleeve and collar values in cm (step 1)."""
-    d = copy.deepcopy(design)
+    d = copy_values(design)
     sleeve, collar = d["sleeve"], d["collar"]
     widest = front.groups["shoulder_corner"][0].length() - 1
     least = body["_armscye_depth"]
@@ -280,7 +280,7 @@ def left_design(design: dict) -> dict:
     depths, no collar component)."""
     if not design["left"]["enable_asym"]:
         return design
-    d = copy.deepcopy(design)
+    d = copy_values(design)
     left = d["left"]
     d["shirt"] = {**left["shirt"], "length": design["shirt"]["length"]}
     d["collar"] = {
@@ -298,7 +298,7 @@ def build_shirt(body: dict, design: dict, fitted: bool) -> Part:
     module notes. ``design`` in values form, complete."""
     right_d = design
     if design["left"]["enable_asym"]:
-        right_d = copy.deepcopy(design)
+        right_d = copy_values(design)
         right_d["collar"]["component"]["style"] = None
     right = build_half("right", body, right_d, fitted)
     left = build_half(

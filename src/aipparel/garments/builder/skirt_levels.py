@@ -35,8 +35,6 @@ returns a :class:`draft.Part` with the interfaces ``top``, ``bottom_f``,
 
 from __future__ import annotations
 
-import copy
-
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -55,6 +53,7 @@ from aipparel.garments.builder.pencil_skirt import build_pencil_skirt
 from aipparel.garments.builder.skirt_paneled import (
     skirt2_part,
 )
+from aipparel.garments.design import copy_values
 
 CIRCLES = ("SkirtCircle", "AsymmSkirtCircle")
 FLARE_BASES = ("SkirtCircle", "AsymmSkirtCircle", "SkirtManyPanels")
@@ -100,7 +99,7 @@ def stackable_skirt(
     panel names get ``_tag``; the pencil skirt ignores it, as in GarmentCode)."""
     if kind == "Skirt2":
         return skirt2_part(body, design, rise, length, tag, slit, top_ruffles)
-    d = copy.deepcopy(design)
+    d = copy_values(design)
     if kind == "PencilSkirt":
         p = d["pencil-skirt"]
         rise = p["rise"] if rise is None else rise
