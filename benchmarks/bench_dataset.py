@@ -2,9 +2,12 @@
 
 The whole of ``aipparel data build`` (sampling with retries, building, captions,
 one edit pair, two pictures, Parquet shards and the card) runs in a fresh
-folder with one worker pinned to one core; then the stages are timed again one
-by one on the garments it made, to show where the time goes. The last line is
-one JSON object.
+folder with one worker pinned to one core, ``--repeat`` times (best pass
+reported: other jobs on the machine only slow it down); then the stages are
+timed again one by one on the garments it made, to show where the time goes.
+The last line is one JSON object.
+
+    python benchmarks/bench_dataset.py [--num 300] [--repeat 3] [--families all|skirts]
 
 ``--families skirts`` samples only what the first builder stage covers (no top;
 circle, asymmetric circle and pencil skirts); ``all`` (default) samples
@@ -41,8 +44,8 @@ def skirt_space():
 
 
 def main() -> None:
-    ap = parser(__doc__, repeat=1)
-    ap.add_argument("--num", type=int, default=30, help="garments to build")
+    ap = parser(__doc__, repeat=3)
+    ap.add_argument("--num", type=int, default=300, help="garments to build")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--families", choices=("all", "skirts"), default="all")
     args = ap.parse_args()
@@ -54,14 +57,19 @@ def main() -> None:
     from aipparel.data.edits import make_edit
     from aipparel.data.images import garment_images
     from aipparel.garments import build
+    from aipparel.garments.builder import clear_memos
 
     space = skirt_space() if args.families == "skirts" else None
-    with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        report = build_dataset(Path(tmp) / "ds", num=args.num, seed=args.seed, space=space)
-        wall = time.perf_counter() - t0
-        rows = list(read_dataset(Path(tmp) / "ds"))
-        size = sum(p.stat().st_size for p in (Path(tmp) / "ds" / "data").glob("*.parquet"))
+    walls = []
+    for _ in range(max(1, args.repeat)):
+        clear_memos()  # each pass starts with nothing remembered
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            report = build_dataset(Path(tmp) / "ds", num=args.num, seed=args.seed, space=space)
+            walls.append(time.perf_counter() - t0)
+            rows = list(read_dataset(Path(tmp) / "ds"))
+            size = sum(p.stat().st_size for p in (Path(tmp) / "ds" / "data").glob("*.parquet"))
+    wall = min(walls)
 
     stages = {"build": 0.0, "edit pair": 0.0, "caption": 0.0, "two pictures": 0.0}
     for r in rows:
@@ -89,6 +97,7 @@ def main() -> None:
         "attempts": report.attempts,
         "skipped": sum(report.skipped.values()),
         "wall_s": round(wall, 2),
+        "passes_s": [round(w, 2) for w in walls],
         "garments_per_s_one_core": round(report.rows / wall, 2),
         "ms_per_garment": round(1000 * wall / n, 1),
         "ms_per_garment_by_stage": per_stage_ms,
@@ -97,7 +106,7 @@ def main() -> None:
     }
     print(
         f"{report.rows} garments ({args.families}) from {report.attempts} attempts in "
-        f"{wall:.1f} s on one core: {report.rows / wall:.2f} garments/s"
+        f"{wall:.1f} s on one core (best of {len(walls)}): {report.rows / wall:.2f} garments/s"
     )
     for k, v in per_stage_ms.items():
         print(f"  {k:13s} {v:8.1f} ms per garment")

@@ -165,39 +165,45 @@ def test_sample_folders_read_as_garmentcodedata(tmp_path):
         assert r.design == SPACE.to_values(r.design) and r.title and r.front_png
 
 
-def test_refusing_folded_torsos_early_changes_no_verdict(monkeypatch):
-    """The bodice refuses a torso folded clearly over itself before the rest of
-    the garment is built; the final check would refuse each of those designs too,
-    and no design it accepts is refused early."""
+def test_early_refusals_change_no_verdict(monkeypatch):
+    """The bodice refuses a torso folded clearly over itself, or a top that makes
+    the garment clearly too long, before the rest of the garment is built; the
+    final checks would refuse each of those designs too, and no design they
+    accept is refused early."""
+    import math
+
     import aipparel.garments.builder.shirt as shirt
 
     space = DesignSpace.default()
     rng = np.random.default_rng(11)
-    designs = [sample(space, rng) for _ in range(120)]
+    designs = [sample(space, rng) for _ in range(160)]
 
-    def verdicts() -> list[bool]:
-        out = []
+    def verdicts() -> tuple[list[bool], list[str]]:
+        out, reasons = [], []
         for d in designs:
             try:
                 build(d)
                 out.append(True)
-            except GarmentError:
+            except GarmentError as err:
                 out.append(False)
-        return out
+                reasons.append(err.reason)
+        return out, reasons
 
-    real, caught = shirt._refuse_folded, []
+    real, folded = shirt._refuse_folded, []
 
     def counting(*torsos):
         try:
             real(*torsos)
         except GarmentError:
-            caught.append(torsos)
+            folded.append(torsos)
             raise
 
     monkeypatch.setattr(shirt, "_refuse_folded", counting)
-    early = verdicts()
+    early, reasons = verdicts()
     monkeypatch.setattr(shirt, "_refuse_folded", lambda *torsos: None)
-    late = verdicts()
+    monkeypatch.setattr(shirt, "LENGTH_MARGIN", math.inf)
+    late, _ = verdicts()
     assert early == late
-    assert len(caught) >= 10  # the early refusal did happen
-    assert 30 < late.count(False) < 90  # a fair share of the draws is refused
+    assert len(folded) >= 10  # the early refusals did happen
+    assert sum("the top alone" in r for r in reasons) >= 2
+    assert 40 < late.count(False) < 120  # a fair share of the draws is refused

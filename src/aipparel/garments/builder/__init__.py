@@ -140,23 +140,35 @@ def _band_part(kind: str, body: dict, d: dict, rise: float) -> Part:
     )
 
 
-def assemble(body: dict, d: Mapping) -> tuple[list[Part], list, float]:
+def assemble(
+    body: dict, d: Mapping, length_limit: float | None = None
+) -> tuple[list[Part], list, float]:
     """Build and join the parts of a checked design: (parts, seams between them,
-    total length)."""
+    total length).
+
+    The bottom and the waistband are built first (nothing in them depends on the
+    top), so that with ``length_limit`` a top that makes the garment clearly
+    longer than that is refused before its sleeves and collar are made."""
     meta = d["meta"]
     upper, wb, bottom = meta["upper"], meta["wb"], meta["bottom"]
-    parts: list[Part] = []
-    seams: list = []
-    if upper is not None:
-        top = _function(UPPERS, upper, "meta.upper")(body, d, fitted=upper == "FittedShirt")
-        top.set_label("body")
-        parts.append(top)
-    lower = None
+    lower = band = None
     if bottom is not None:
         rise = 1.0 if upper is not None and "Fitted" in upper else None
         lower = _function(BOTTOMS, bottom, "meta.bottom")(body, d, rise=rise)
     if wb is not None:
         band = _band_part(wb, body, d, lower.rise if lower is not None else 1.0)
+    parts: list[Part] = []
+    seams: list = []
+    if upper is not None:
+        limit = None
+        if length_limit is not None:
+            limit = length_limit - sum(p.length for p in (band, lower) if p is not None)
+        top = _function(UPPERS, upper, "meta.upper")(
+            body, d, fitted=upper == "FittedShirt", max_length=limit
+        )
+        top.set_label("body")
+        parts.append(top)
+    if band is not None:
         if parts:
             place_by_interface(
                 band.drafts, band.interfaces["top"], parts[-1].interfaces["bottom"], 5.0
@@ -195,14 +207,14 @@ def build(design: Any, body: Mapping | str | os.PathLike | None = None) -> Patte
         b = load_body(body) if isinstance(body, (str, os.PathLike)) else make_body(body)
     except BodyError as err:
         raise GarmentError(f"invalid body: {err}") from None
+    # GarmentCode's total-length check: no longer than from the neck to the floor
+    floor = b["height"] - b["head_l"]
     try:
-        parts, seams, length = assemble(b, d)
+        parts, seams, length = assemble(b, d, length_limit=floor + 1)
     except GarmentError:
         raise
     except (ValueError, ZeroDivisionError, FloatingPointError) as err:
         raise GarmentError(f"rejected: geometry cannot be built ({err})") from None
-    # GarmentCode's total-length check: no longer than from the neck to the floor
-    floor = b["height"] - b["head_l"]
     if length > floor + 1:
         raise GarmentError(
             f"rejected: total length {length:.1f} cm reaches below the floor ({floor:.1f} cm)"

@@ -76,6 +76,9 @@ from aipparel.garments.design import copy_values
 from aipparel.pattern.validate import FOLD_FRACTION, fold_share
 
 FRONT_Z, BACK_Z = 30.0, -25.0
+#: how far (cm) the top must exceed its length budget to be refused early: the
+#: final check decides closer cases (measured: the early length is the final one)
+LENGTH_MARGIN = 0.5
 
 
 @dataclass
@@ -215,10 +218,19 @@ def _refuse_folded(*torsos: Torso) -> None:
             raise GarmentError(f"rejected: self-intersecting panel {name} (self_intersection)")
 
 
-def build_half(name: str, body: dict, design: dict, fitted: bool, check_folds: bool = True) -> Half:
+def build_half(
+    name: str,
+    body: dict,
+    design: dict,
+    fitted: bool,
+    check_folds: bool = True,
+    max_length: float | None = None,
+) -> Half:
     """One bodice half (GarmentCode's ``BodiceHalf``), not yet mirrored.
     ``check_folds=False`` skips the early fold check (a symmetric top's left half
-    folds exactly where its right half does)."""
+    folds exactly where its right half does). ``max_length``: refuse the half
+    once its cut back panel is clearly longer (the top's length is that panel's
+    height; the seams sewn later only split its edges)."""
     if fitted:
         front, back = fitted_front(f"{name}_ftorso", body), fitted_back(f"{name}_btorso", body)
     else:
@@ -248,6 +260,11 @@ def build_half(name: str, body: dict, design: dict, fitted: bool, check_folds: b
         )
         if check_folds:
             _refuse_folded(front, back)
+        if max_length is not None and back.draft.length() > max_length + LENGTH_MARGIN:
+            raise GarmentError(
+                "rejected: total length reaches below the floor (the top alone is "
+                f"{back.draft.length():.1f} cm of at most {max_length:.1f} cm)"
+            )
         _attach_sleeve(name, body, d, sleeve_part(name, body, d, arm), front, back, arm_cuts, half)
         _attach_collar(name, build_collar(name, body, d), front, back, neck_cuts, half)
         half.seams += connect(
@@ -293,14 +310,15 @@ def left_design(design: dict) -> dict:
     return d
 
 
-def build_shirt(body: dict, design: dict, fitted: bool) -> Part:
+def build_shirt(body: dict, design: dict, fitted: bool, max_length: float | None = None) -> Part:
     """GarmentCode's ``Shirt`` (``fitted=False``) or ``FittedShirt``: see the
-    module notes. ``design`` in values form, complete."""
+    module notes. ``design`` in values form, complete. ``max_length``: the most
+    the top may add to the garment's length (refused early when clearly over)."""
     right_d = design
     if design["left"]["enable_asym"]:
         right_d = copy_values(design)
         right_d["collar"]["component"]["style"] = None
-    right = build_half("right", body, right_d, fitted)
+    right = build_half("right", body, right_d, fitted, max_length=max_length)
     left = build_half(
         "left", body, left_design(design), fitted, check_folds=design["left"]["enable_asym"]
     )
