@@ -1,0 +1,98 @@
+"""The builder's numerical fits (builder/operators.py, builder/cut_corner.py):
+the exact gradients, the direct L-BFGS-B driver, the box least squares, and the
+switch to GarmentCode's own numerics."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from scipy.optimize import check_grad, minimize
+
+from aipparel.garments.builder import operators
+from aipparel.garments.builder.cut_corner import box_least_squares
+from aipparel.garments.builder.draft import cubic
+from aipparel.garments.builder.operators import (
+    curve_match_tangents,
+    garmentcode_fits,
+    lbfgsb,
+    match_cost,
+)
+
+
+def _rosenbrock(x: np.ndarray) -> tuple[float, np.ndarray]:
+    a, b = x[:-1], x[1:]
+    f = float(np.sum(100 * (b - a * a) ** 2 + (1 - a) ** 2))
+    g = np.zeros_like(x)
+    g[:-1] += -400 * a * (b - a * a) - 2 * (1 - a)
+    g[1:] += 200 * (b - a * a)
+    return f, g
+
+
+@pytest.mark.parametrize("x0", [[-1.2, 1.0], [0.0, 0.0, 0.0, 0.0, 0.0], [2.0, -1.0, 0.5]])
+def test_lbfgsb_takes_scipys_iterates(x0):
+    want = minimize(_rosenbrock, np.array(x0), jac=True, method="L-BFGS-B").x
+    got = lbfgsb(_rosenbrock, np.array(x0))
+    assert np.array_equal(got, want)  # the same routine, the same steps
+    assert np.allclose(got, 1.0, atol=1e-3)
+
+
+def test_match_cost_gradient_is_exact():
+    rng = np.random.default_rng(3)
+    base = np.array([[-10.0, -8.0], [-7.0, -3.0], [-3.0, 0.0], [0.0, 0.0]])
+    t0, t1 = (1.0, 0.0), (0.6, 0.8)
+    for _ in range(6):
+        p = base + rng.normal(0, 0.7, (4, 2))
+
+        def f(x: np.ndarray) -> float:
+            return match_cost(x.reshape(4, 2), t0, t1, 16.0)[0]
+
+        def g(x: np.ndarray) -> np.ndarray:
+            return match_cost(x.reshape(4, 2), t0, t1, 16.0)[1].ravel()
+
+        assert check_grad(f, g, p.ravel()) < 1e-5 * max(1.0, np.linalg.norm(g(p.ravel())))
+
+
+def test_match_cost_length_term_is_the_curve_length():
+    seg = cubic([-10.0, -8.0], [0.0, 0.0], (0.3, -0.2), (0.6, 0.2))
+    p = seg.controls()
+    d0, d1 = p[1] - p[0], p[3] - p[2]
+    t0, t1 = tuple(d0 / np.linalg.norm(d0)), tuple(d1 / np.linalg.norm(d1))
+    # tangents already on target: the cost is the squared length error plus the
+    # squared largest curvature, which the exact-quadrature version shares
+    with_len = match_cost(p, t0, t1, seg.length())[0]
+    off_by_one = match_cost(p, t0, t1, seg.length() + 1.0)[0]
+    assert off_by_one - with_len == pytest.approx(1.0, abs=1e-9)
+
+
+def test_both_fit_modes_meet_the_targets_and_differ_only_slightly():
+    seg = cubic([-10.0, -8.0], [0.0, 0.0], (0.3, -0.2), (0.6, 0.2))
+    fast = curve_match_tangents(seg, (1.0, 0.0), (1.0, 0.0), 16.0)
+    assert operators._EXACT[0] is False
+    with garmentcode_fits():
+        assert operators._EXACT[0] is True
+        exact = curve_match_tangents(seg, (1.0, 0.0), (1.0, 0.0), 16.0)
+    assert operators._EXACT[0] is False  # restored
+    for out in (fast, exact):
+        assert out.length() == pytest.approx(16.0, abs=0.3)
+    assert np.abs(fast.controls() - exact.controls()).max() < 1.0
+
+
+def test_box_least_squares_finds_the_box_minimum():
+    rng = np.random.default_rng(1)
+    grid = np.linspace(0.0, 1.0, 201)
+    t0, t1 = np.meshgrid(grid, grid)
+    for _ in range(200):
+        a, b = rng.normal(size=(2, 2)), rng.normal(size=2) * 2
+        x = box_least_squares(a, b)
+        assert x is not None and np.all((x >= 0) & (x <= 1))
+
+        def cost(u, v, a=a, b=b):
+            return (a[0, 0] * u + a[0, 1] * v - b[0]) ** 2 + (a[1, 0] * u + a[1, 1] * v - b[1]) ** 2
+
+        assert cost(*x) <= cost(t0, t1).min() + 1e-12
+        # and no corner or edge point of the box is better
+        for u, v in itertools.product((0.0, 1.0), repeat=2):
+            assert cost(*x) <= cost(u, v) + 1e-12
+    assert box_least_squares(np.array([[1.0, 2.0], [2.0, 4.0]]), np.array([1.0, 1.0])) is None
