@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 import shapely
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from aipparel.pattern import Circle, Cubic, Edge, Panel, Quadratic
@@ -241,6 +241,7 @@ angle = st.floats(-180, 180, allow_nan=False)
 
 @SETTINGS
 @given(rx=angle, ry=st.floats(-89.5, 89.5), rz=angle)
+@example(rx=0.0, ry=0.0, rz=1.0949873000205349e-10)  # was taken for no rotation at all
 def test_quaternion_roundtrip(rx, ry, rz):
     q = euler_to_quaternion((rx, ry, rz))
     assert q[3] >= 0

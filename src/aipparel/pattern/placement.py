@@ -64,7 +64,10 @@ def quaternion_to_euler(quaternion) -> np.ndarray:
     if norm < 1e-12:
         raise ValueError(f"not a rotation quaternion: {q.tolist()}")
     q = q / norm
-    nonzero = [i for i in range(3) if abs(q[i]) > 1e-12]
+    # components below 1e-13 are rounding noise (about 1e-16 from degrees); a
+    # larger one, however small, is a real rotation to keep (dropping a component
+    # c moves the rotation matrix by about 2c)
+    nonzero = [i for i in range(3) if abs(q[i]) > 1e-13]
     if len(nonzero) <= 1:
         out = np.zeros(3)
         if nonzero:
