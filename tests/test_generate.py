@@ -118,6 +118,24 @@ def test_sample_jsonl_matches_folders(tmp_path):
     assert not list(tmp_path.glob(".*partial"))
 
 
+def test_sample_with_garmentcode_fits(tmp_path):
+    """``--garmentcode-fits`` builds every garment with GarmentCode's own fit
+    numerics, and leaves the default on afterwards."""
+    from aipparel.garments.builder import operators
+
+    jl = tmp_path / "g.jsonl"
+    args = ["sample", "--num", "4", "--seed", "2", "--out", str(jl), "--format", "jsonl"]
+    result = runner.invoke(app, [*args, "--garmentcode-fits"])
+    assert result.exit_code == 0, result.output
+    assert operators._EXACT[0] is False
+    records = [json.loads(line) for line in jl.read_text().splitlines()]
+    assert any("right_sleeve_f" in r["specification"]["pattern"]["panels"] for r in records)
+    for r in records:
+        with operators.garmentcode_fits():
+            want = build(SPACE.to_values(r["design"]))
+        assert from_spec(r["specification"]).same_as(want), r["id"]
+
+
 @pytest.mark.parametrize(
     "args, message",
     [

@@ -279,10 +279,18 @@ def sample(
     body: Path | None = typer.Option(
         None, "--body", help="body measurements YAML (GarmentCode's schema); default mean_all"
     ),
+    garmentcode_fits: bool = typer.Option(
+        False,
+        "--garmentcode-fits",
+        help="solve the sleeve and hood fits with GarmentCode's own numerics (slower, closer)",
+    ),
 ) -> None:
     """Sample random designs from GarmentCode's design space and build their
     sewing patterns; designs the builder refuses are drawn again and counted."""
+    import contextlib
+
     from aipparel.garments.builder import GarmentError
+    from aipparel.garments.builder.operators import garmentcode_fits as exact_fits
     from aipparel.garments.generate import Tally, generate, write_folders, write_jsonl
 
     if num < 1:
@@ -294,8 +302,9 @@ def sample(
     measurements = _body_option(body)
     tally = Tally()
     writer = write_folders if fmt is SampleFormat.folders else write_jsonl
+    fits = exact_fits() if garmentcode_fits else contextlib.nullcontext()
     try:
-        with _ProgressBar("sampling garments") as bar:
+        with fits, _ProgressBar("sampling garments") as bar:
             bar.start(num)
             count = writer(
                 generate(num, seed, body=measurements, tally=tally), out, progress=bar.advance
