@@ -314,10 +314,14 @@ def edge_length_bounds(panel: Panel, index: int) -> tuple[float, float]:
 def panel_outline(panel: Panel, tolerance: float = 0.05) -> np.ndarray:
     """The closed outline as an (M, 2) polygon (first point not repeated)."""
     parts = []
+    vertices = np.asarray(panel.vertices, dtype=float)
     for edge in panel.edges:
-        s, e = edge_ends(panel, edge)
         c = edge.curvature
-        if c is None or np.array_equal(s, e):
+        if c is None:  # a straight edge adds its start point
+            parts.append(vertices[edge.start][None])
+            continue
+        s, e = vertices[edge.start], vertices[edge.end]
+        if np.array_equal(s, e):
             parts.append(s[None])
             continue
         if isinstance(c, Circle):  # one arc geometry for both the count and the points
