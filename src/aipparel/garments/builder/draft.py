@@ -430,7 +430,8 @@ class Draft:
         pivot = self.segs[0].start
         translation = self.to_3d(pivot)[0]
         shift = np.array([math.trunc(pivot[0]), math.trunc(pivot[1])], dtype=float)
-        vertices = [tuple(float(c) for c in s.start - shift) for s in self.segs]
+        starts = np.array([s.start for s in self.segs], dtype=float) - shift
+        vertices = [tuple(v) for v in starts.tolist()]
         n = len(self.segs)
         edges = [Edge(i, (i + 1) % n, s.curvature(), s.label) for i, s in enumerate(self.segs)]
         rotation = (0.0, 0.0, 0.0)
@@ -440,7 +441,7 @@ class Draft:
             self.name,
             tuple(vertices),
             tuple(edges),
-            tuple(float(c) for c in translation),
+            tuple(translation.tolist()),
             rotation,
             self.label or panel_label(self.name),
         )
