@@ -189,6 +189,8 @@ class Parameter:
             return float(value)
         if self.type == "int":
             return int(value)
+        if value is None or type(value) is bool or (type(value) is str and value in self._strings):
+            return value  # the option it equals is this very value
         return next(o for o in self.options if same_value(o, value))
 
     def to_leaf(self, value: Value) -> dict:
