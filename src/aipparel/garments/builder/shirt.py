@@ -28,14 +28,19 @@ One half, in order (the order matters: stitches split edges as they are made):
    side seam loses exactly as much more than the back's as it was longer.
    The shoulder edges become the top edges, labelled ``strapless_top``.
 3. Otherwise: the sleeve's front and back armhole shapes are cut into the
-   panels' shoulder corners (:func:`cut_corner.cut_corner`); with a sleeve,
-   its ``in`` interface is stitched to the armhole (front part reversed in
-   order and direction, back part reversed in order) and the sleeve is placed
-   against it, tops aligned, ``-1 - arm_pose_angle / 10`` cm away. The armhole
-   edges are labelled ``<half>_armhole``. Then the collar's front and back
-   neckline shapes are cut into the neck corners (``<half>_collar``); a collar
-   with a ``bottom`` is stitched to the neckline, and a collar's ``front`` /
-   ``back`` pieces join the centre lines. Shoulders are stitched front to back.
+   panels' shoulder corners (:func:`cut_corner.cut_corner`), then the collar's
+   front and back neckline shapes into the neck corners. Neither shape depends
+   on the sleeve's or the collar's panels, so a torso these cuts fold over
+   itself (or a top already too long for the garment) is refused here, before
+   those panels and their fitted curves are made. Then, with a sleeve, its
+   ``in`` interface is stitched to the armhole (front part reversed in order
+   and direction, back part reversed in order) and the sleeve is placed against
+   it, tops aligned, ``-1 - arm_pose_angle / 10`` cm away; the armhole edges are
+   labelled ``<half>_armhole``. A collar with a ``bottom`` is stitched to the
+   neckline (``<half>_collar``), and a collar's ``front`` / ``back`` pieces join
+   the centre lines. Shoulders are stitched front to back. (The armhole and the
+   neckline are different edges, so cutting both before either is stitched
+   gives GarmentCode's result.)
 4. The side seams are stitched front to back.
 
 The shirt then stitches the halves' centre lines (front to front, back to
