@@ -20,7 +20,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
+from collections.abc import Iterator
 
 import numpy as np
 from scipy.integrate import quad
@@ -44,23 +46,22 @@ from aipparel.garments.builder.errors import GarmentError
 _FITS: dict[tuple, np.ndarray] = {}
 
 
+#: whether the fits follow GarmentCode's numerics (see :func:`garmentcode_fits`);
+#: the remembered fits are kept apart by mode (their kinds differ)
 _EXACT = [False]
 
 
-class garmentcode_fits:  # noqa: N801 - used as a context manager, like a function
-    """Within this block, tangent fits follow GarmentCode's numerics to the last
-    bit they can (slow; see the notes above)."""
-
-    def __enter__(self):
-        self._before = _EXACT[0]
-        _EXACT[0] = True
-        _FITS.clear()
-        return self
-
-    def __exit__(self, *exc):
-        _EXACT[0] = self._before
-        _FITS.clear()
-        return False
+@contextlib.contextmanager
+def garmentcode_fits() -> Iterator[None]:
+    """Within this block, the fits follow GarmentCode's numerics to the last bit
+    they can: finite differences, adaptive quadrature, L-BFGS-B on the corner
+    cuts (slow; see the notes on ``curve_match_tangents``)."""
+    before = _EXACT[0]
+    _EXACT[0] = True
+    try:
+        yield
+    finally:
+        _EXACT[0] = before
 
 
 def remembered_fit(kind: str, inputs: tuple, solve) -> np.ndarray:
