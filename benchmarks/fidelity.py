@@ -18,6 +18,7 @@ with GarmentCode's own numerics (slower, closer; see ``builder.operators``).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import gzip
 import json
 import multiprocessing
@@ -44,10 +45,7 @@ def _init(exact: bool) -> None:
 def score(record: dict) -> dict:
     gt = from_spec(record["specification"])
     try:
-        if _EXACT[0]:
-            with garmentcode_fits():
-                pred = build(record["design"])
-        else:
+        with garmentcode_fits() if _EXACT[0] else contextlib.nullcontext():
             pred = build(record["design"])
     except GarmentError as err:
         return {"built": False, "reason": err.reason[:90]}
