@@ -40,6 +40,8 @@ def test_generate_is_deterministic_and_counts_refusals():
         assert g.id.startswith("rand_") and len(g.id) == 15
         assert not [f for f in validate(g.pattern) if f.severity == "error"]
         assert SPACE.validate(g.design) == []
+        # generate skips re-reading the sampled design: the same pattern as build's
+        assert build(g.design).same_as(g.pattern)
     assert [g.id for g in generate(4, 12)] != [g.id for g in one]
 
 

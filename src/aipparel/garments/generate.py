@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from aipparel.garments.builder import GarmentError, build
+from aipparel.garments.builder import GarmentError, build, build_values
 from aipparel.garments.design import DesignSpace
 from aipparel.garments.sampling import sample
 from aipparel.pattern.spec import Pattern, to_spec
@@ -95,6 +95,8 @@ def generate(
     rng = np.random.default_rng(seed)
     tally = tally if tally is not None else Tally()
     limit = max_attempts if max_attempts is not None else 50 * n + 100
+    # designs drawn from the builder's own space are complete values already
+    make = build_values if space is DesignSpace.default() else build
     while tally.accepted < n:
         if tally.attempts >= limit:
             raise GarmentError(
@@ -103,7 +105,7 @@ def generate(
         tally.attempts += 1
         design = sample(space, rng)
         try:
-            pattern = build(design, body)
+            pattern = make(design, body)
         except GarmentError as err:
             tally.reasons[reason_kind(err.reason)] += 1
             continue

@@ -50,10 +50,11 @@ from aipparel.garments.design import DesignError, DesignSpace
 from aipparel.pattern.spec import Pattern
 from aipparel.pattern.validate import validate
 
-#: ``meta.upper`` option -> (module, function); called as f(body, design, fitted=...)
+#: ``meta.upper`` option -> (module, function); called as f(body, design, fitted=...),
+#: it returns the top's first stage, whose ``finish(max_length)`` gives the Part
 UPPERS = {
-    "Shirt": ("shirt", "build_shirt"),
-    "FittedShirt": ("shirt", "build_shirt"),
+    "Shirt": ("shirt", "start_shirt"),
+    "FittedShirt": ("shirt", "start_shirt"),
 }
 #: ``meta.bottom`` option -> (module, function); called as f(body, design, rise=...)
 BOTTOMS = {
@@ -70,13 +71,20 @@ BANDS = ("StraightWB", "FittedWB")
 FLARE_SKIRTS = ("SkirtCircle", "AsymmSkirtCircle", "SkirtManyPanels")
 
 
+#: the family functions already looked up, by (module, function)
+_FUNCTIONS: dict[tuple[str, str], Any] = {}
+
+
 def _function(table: dict, option: str, path: str):
-    module, name = table[option]
-    try:
-        mod = importlib.import_module(f"{__name__}.{module}")
-        return getattr(mod, name)
-    except (ImportError, AttributeError):
-        raise GarmentError(f"not implemented: {path}={option}") from None
+    where = table[option]
+    f = _FUNCTIONS.get(where)
+    if f is None:
+        try:
+            f = getattr(importlib.import_module(f"{__name__}.{where[0]}"), where[1])
+        except (ImportError, AttributeError):
+            raise GarmentError(f"not implemented: {path}={option}") from None
+        _FUNCTIONS[where] = f
+    return f
 
 
 def implemented(option: str) -> bool:
@@ -146,12 +154,15 @@ def assemble(
     """Build and join the parts of a checked design: (parts, seams between them,
     total length).
 
-    The bottom and the waistband are built first (nothing in them depends on the
-    top), so that with ``length_limit`` a top that makes the garment clearly
-    longer than that is refused before its sleeves and collar are made."""
+    The top's torso is cut first and refused if it folds over itself; then the
+    bottom and the waistband are built (nothing in them depends on the top), so
+    that with ``length_limit`` a top that makes the garment clearly longer than
+    that is refused before its sleeves and collar are made."""
     meta = d["meta"]
     upper, wb, bottom = meta["upper"], meta["wb"], meta["bottom"]
-    lower = band = None
+    start = lower = band = None
+    if upper is not None:
+        start = _function(UPPERS, upper, "meta.upper")(body, d, fitted=upper == "FittedShirt")
     if bottom is not None:
         rise = 1.0 if upper is not None and "Fitted" in upper else None
         lower = _function(BOTTOMS, bottom, "meta.bottom")(body, d, rise=rise)
@@ -159,13 +170,11 @@ def assemble(
         band = _band_part(wb, body, d, lower.rise if lower is not None else 1.0)
     parts: list[Part] = []
     seams: list = []
-    if upper is not None:
+    if start is not None:
         limit = None
         if length_limit is not None:
             limit = length_limit - sum(p.length for p in (band, lower) if p is not None)
-        top = _function(UPPERS, upper, "meta.upper")(
-            body, d, fitted=upper == "FittedShirt", max_length=limit
-        )
+        top = start.finish(max_length=limit)
         top.set_label("body")
         parts.append(top)
     if band is not None:
@@ -201,7 +210,13 @@ def clear_memos() -> None:
 def build(design: Any, body: Mapping | str | os.PathLike | None = None) -> Pattern:
     """The sewing pattern of ``design`` on ``body``: a mapping of measurements, a
     body YAML file in GarmentCode's schema, or None for ``mean_all``."""
-    d = _values(design)
+    return build_values(_values(design), body)
+
+
+def build_values(d: Mapping, body: Mapping | str | os.PathLike | None = None) -> Pattern:
+    """:func:`build` for a design already in the complete values form that
+    :meth:`DesignSpace.to_values` returns (what the sampler draws), which is
+    not checked again; ``d`` is not changed."""
     check_design(d)
     try:
         b = load_body(body) if isinstance(body, (str, os.PathLike)) else make_body(body)
@@ -241,6 +256,7 @@ __all__ = [
     "GarmentError",
     "assemble",
     "build",
+    "build_values",
     "check_design",
     "clear_memos",
     "implemented",

@@ -223,19 +223,27 @@ def _refuse_folded(*torsos: Torso) -> None:
             raise GarmentError(f"rejected: self-intersecting panel {name} (self_intersection)")
 
 
-def build_half(
-    name: str,
-    body: dict,
-    design: dict,
-    fitted: bool,
-    check_folds: bool = True,
-    max_length: float | None = None,
-) -> Half:
-    """One bodice half (GarmentCode's ``BodiceHalf``), not yet mirrored.
-    ``check_folds=False`` skips the early fold check (a symmetric top's left half
-    folds exactly where its right half does). ``max_length``: refuse the half
-    once its cut back panel is clearly longer (the top's length is that panel's
-    height; the seams sewn later only split its edges)."""
+@dataclass
+class HalfStart:
+    """A bodice half cut for its armhole and neckline, before its sleeve and
+    collar are made (steps 1-3 up to the early checks)."""
+
+    name: str
+    body: dict
+    design: dict
+    front: Torso
+    back: Torso
+    half: Half
+    cuts: tuple | None = None  # (armhole, armhole cuts, neckline cuts); None: strapless
+
+
+def start_half(
+    name: str, body: dict, design: dict, fitted: bool, check_folds: bool = True
+) -> HalfStart:
+    """A bodice half's torso panels, cut for the armhole and the neckline, and
+    refused if a cut folded a panel clearly over itself. ``check_folds=False``
+    skips that check (a symmetric top's left half folds exactly where its right
+    half does)."""
     if fitted:
         front, back = fitted_front(f"{name}_ftorso", body), fitted_back(f"{name}_btorso", body)
     else:
@@ -247,29 +255,40 @@ def build_half(
 
     half = Half([front.draft, back.draft], front.seams + back.seams, back)
     d = dependent_params(body, design, front, back)
+    start = HalfStart(name, body, d, front, back, half)
     if d["shirt"]["strapless"] and fitted:
         _strapless(body, d, front, back)
-    else:
-        # the torso is cut for the armhole and the neckline first: a torso that
-        # folds over itself is refused before the sleeve's and the hood's fitted
-        # curves are made
-        arm = armhole(body, d, front.get_width, back.get_width)
-        arm_cuts = (
-            _cut(front, arm.interfaces["in_front_shape"].segs, "shoulder_corner"),
-            _cut(back, arm.interfaces["in_back_shape"].segs, "shoulder_corner"),
-        )
-        f_neck, b_neck = neckline_shapes(d)
-        neck_cuts = (
-            _cut(front, f_neck, "collar_corner"),
-            _cut(back, b_neck, "collar_corner"),
-        )
-        if check_folds:
-            _refuse_folded(front, back)
+        return start
+    # the torso is cut for the armhole and the neckline first: a torso that
+    # folds over itself is refused before the sleeve's and the hood's fitted
+    # curves are made
+    arm = armhole(body, d, front.get_width, back.get_width)
+    arm_cuts = (
+        _cut(front, arm.interfaces["in_front_shape"].segs, "shoulder_corner"),
+        _cut(back, arm.interfaces["in_back_shape"].segs, "shoulder_corner"),
+    )
+    f_neck, b_neck = neckline_shapes(d)
+    neck_cuts = (_cut(front, f_neck, "collar_corner"), _cut(back, b_neck, "collar_corner"))
+    if check_folds:
+        _refuse_folded(front, back)
+    start.cuts = (arm, arm_cuts, neck_cuts)
+    return start
+
+
+def finish_half(start: HalfStart, max_length: float | None = None) -> Half:
+    """The rest of a bodice half: sleeve, collar and seams. ``max_length``:
+    refuse the half first if its cut back panel is clearly longer (the top's
+    length is that panel's height; the seams sewn later only split its edges)."""
+    name, body, d, front, back, half = (
+        start.name, start.body, start.design, start.front, start.back, start.half
+    )  # fmt: skip
+    if start.cuts is not None:
         if max_length is not None and back.draft.length() > max_length + LENGTH_MARGIN:
             raise GarmentError(
                 "rejected: total length reaches below the floor (the top alone is "
                 f"{back.draft.length():.1f} cm of at most {max_length:.1f} cm)"
             )
+        arm, arm_cuts, neck_cuts = start.cuts
         _attach_sleeve(name, body, d, sleeve_part(name, body, d, arm), front, back, arm_cuts, half)
         _attach_collar(name, build_collar(name, body, d), front, back, neck_cuts, half)
         half.seams += connect(
@@ -296,6 +315,19 @@ def build_half(
     return half
 
 
+def build_half(
+    name: str,
+    body: dict,
+    design: dict,
+    fitted: bool,
+    check_folds: bool = True,
+    max_length: float | None = None,
+) -> Half:
+    """One bodice half (GarmentCode's ``BodiceHalf``), not yet mirrored:
+    :func:`start_half`, then :func:`finish_half`."""
+    return finish_half(start_half(name, body, design, fitted, check_folds), max_length)
+
+
 def left_design(design: dict) -> dict:
     """The design the left half is built from: the shirt's own, or with
     ``left.enable_asym`` the ``left`` groups (shared length and neckline
@@ -315,36 +347,71 @@ def left_design(design: dict) -> dict:
     return d
 
 
-def build_shirt(body: dict, design: dict, fitted: bool, max_length: float | None = None) -> Part:
-    """GarmentCode's ``Shirt`` (``fitted=False``) or ``FittedShirt``: see the
-    module notes. ``design`` in values form, complete. ``max_length``: the most
-    the top may add to the garment's length (refused early when clearly over)."""
+@dataclass
+class ShirtStart:
+    """A top whose right half is cut and checked (see :func:`start_shirt`)."""
+
+    body: dict
+    design: dict
+    fitted: bool
+    right: HalfStart
+
+    def finish(self, max_length: float | None = None) -> Part:
+        """The whole top; ``max_length``: the most it may add to the garment's
+        length (refused first when clearly over)."""
+        design = self.design
+        right = finish_half(self.right, max_length)
+        left = build_half(
+            "left",
+            self.body,
+            left_design(design),
+            self.fitted,
+            check_folds=design["left"]["enable_asym"],
+        )
+        for draft in left.drafts:
+            draft.mirror()
+
+        seams = right.seams + left.seams
+        seams += connect(right.interfaces["front_in"], left.interfaces["front_in"])
+        seams += connect(right.interfaces["back_in"], left.interfaces["back_in"])
+        bottom = Interface.join(
+            right.interfaces["f_bottom"].reverse(),
+            left.interfaces["f_bottom"],
+            left.interfaces["b_bottom"].reverse(),
+            right.interfaces["b_bottom"],
+        )
+        return Part(
+            right.drafts + left.drafts,
+            {"bottom": bottom},
+            seams,
+            length=right.back.draft.length(),
+        )
+
+
+def start_shirt(body: dict, design: dict, fitted: bool) -> ShirtStart:
+    """The first stage of a top: its right half's torso cut and checked for
+    folds, so that the garment's other parts are built only for a top that can
+    be made. ``.finish()`` builds the rest."""
     right_d = design
     if design["left"]["enable_asym"]:
         right_d = copy_values(design)
         right_d["collar"]["component"]["style"] = None
-    right = build_half("right", body, right_d, fitted, max_length=max_length)
-    left = build_half(
-        "left", body, left_design(design), fitted, check_folds=design["left"]["enable_asym"]
-    )
-    for draft in left.drafts:
-        draft.mirror()
-
-    seams = right.seams + left.seams
-    seams += connect(right.interfaces["front_in"], left.interfaces["front_in"])
-    seams += connect(right.interfaces["back_in"], left.interfaces["back_in"])
-    bottom = Interface.join(
-        right.interfaces["f_bottom"].reverse(),
-        left.interfaces["f_bottom"],
-        left.interfaces["b_bottom"].reverse(),
-        right.interfaces["b_bottom"],
-    )
-    return Part(
-        right.drafts + left.drafts,
-        {"bottom": bottom},
-        seams,
-        length=right.back.draft.length(),
-    )
+    return ShirtStart(body, design, fitted, start_half("right", body, right_d, fitted))
 
 
-__all__ = ["build_half", "build_shirt", "dependent_params", "left_design"]
+def build_shirt(body: dict, design: dict, fitted: bool, max_length: float | None = None) -> Part:
+    """GarmentCode's ``Shirt`` (``fitted=False``) or ``FittedShirt``: see the
+    module notes. ``design`` in values form, complete. ``max_length``: the most
+    the top may add to the garment's length (refused early when clearly over)."""
+    return start_shirt(body, design, fitted).finish(max_length)
+
+
+__all__ = [
+    "build_half",
+    "build_shirt",
+    "dependent_params",
+    "finish_half",
+    "left_design",
+    "start_half",
+    "start_shirt",
+]
