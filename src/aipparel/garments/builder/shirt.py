@@ -84,6 +84,12 @@ FRONT_Z, BACK_Z = 30.0, -25.0
 #: how far (cm) the top must exceed its length budget to be refused early: the
 #: final check decides closer cases (measured: the early length is the final one)
 LENGTH_MARGIN = 0.5
+#: how many times the share of its area that ``validate`` allows a torso must
+#: fold over itself to be refused early. Measured on the 5,458 torsos of 4,000
+#: sampled designs: the final share (after the seams split the edges) is 0.88
+#: to 1.003 times the early one, so no early refusal is one the final check
+#: would accept
+FOLD_MARGIN = 1.25
 
 
 @dataclass
@@ -213,12 +219,12 @@ def _attach_collar(name: str, collar: Part, front: Torso, back: Torso, cuts, hal
 
 def _refuse_folded(*torsos: Torso) -> None:
     """Refuse now a torso whose armhole or neckline cut folded it clearly over
-    itself (twice the share ``validate`` allows): the final check on the whole
-    pattern would refuse it too, and the rest of the garment need not be built.
-    Margins closer than that are left to the final check, which sees the edges
-    after the seams have split them."""
+    itself (:data:`FOLD_MARGIN` times the share ``validate`` allows): the final
+    check on the whole pattern would refuse it too, and the rest of the garment
+    need not be built. Closer cases are left to the final check, which sees the
+    edges after the seams have split them."""
     for torso in torsos:
-        if fold_share(torso.draft.to_panel()) > 2 * FOLD_FRACTION:
+        if fold_share(torso.draft.to_panel()) > FOLD_MARGIN * FOLD_FRACTION:
             name = torso.draft.name
             raise GarmentError(f"rejected: self-intersecting panel {name} (self_intersection)")
 
