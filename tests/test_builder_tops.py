@@ -341,3 +341,45 @@ def test_remembered_fits_change_nothing(monkeypatch):
 
     monkeypatch.setattr(operators, "_FITS", Forgetful())
     assert outcomes() == cached
+
+
+def test_symmetric_left_half_copy_is_the_built_half():
+    """A symmetric top's left half is a renamed copy of its right half: the
+    same panels, seams and interfaces as building it with the name ``left``
+    (sampled designs of both kinds, with sleeves, cuffs, collars and hoods)."""
+    from aipparel.garments.builder.draft import resolve
+    from aipparel.garments.builder.shirt import build_half
+    from aipparel.garments.sampling import sample
+
+    rng = np.random.default_rng(4)
+    compared = 0
+    while compared < 40:
+        d = sample(SPACE, rng)
+        if d["meta"]["upper"] is None or d["left"]["enable_asym"]:
+            continue
+        fitted = d["meta"]["upper"] == "FittedShirt"
+        try:
+            right = build_half("right", BODY, d, fitted, check_folds=False)
+        except GarmentError:
+            continue
+        copy = right.copy("left")
+        built = build_half("left", BODY, d, fitted, check_folds=False)
+
+        def panels(half):
+            return [dr.to_panel() for dr in half.drafts]
+
+        def seams(half):
+            return [resolve(st) for st in half.seams]
+
+        def interfaces(half):
+            return {
+                k: [(dr.name, dr.index(sg)) for dr, sg in v.items] + [v.ruffle, v.flip]
+                for k, v in half.interfaces.items()
+            }
+
+        assert panels(copy) == panels(built)
+        assert seams(copy) == seams(built)
+        assert interfaces(copy) == interfaces(built)
+        assert copy.back.draft.length() == built.back.draft.length()
+        assert {dr.name for dr in copy.drafts}.isdisjoint(dr.name for dr in right.drafts)
+        compared += 1

@@ -672,6 +672,60 @@ def Bottom(front, back, top, stitches, length, rise) -> Part:  # noqa: N802
     return Part([front, back], {"top": as_interface(top)}, list(stitches), length, rise)
 
 
+class Copier:
+    """Copies of drafts and of what refers to their edges (interfaces, seams),
+    with the references kept consistent: an edge copied twice is one copy, and
+    edge ends shared by neighbours stay shared. ``rename`` maps each panel
+    name and edge label (not None) to the copy's."""
+
+    def __init__(self, rename=lambda name: name):
+        self.rename = rename
+        self._arrays: dict[int, np.ndarray] = {}
+        self._segs: dict[int, Seg] = {}
+        self._drafts: dict[int, Draft] = {}
+
+    def _array(self, a: np.ndarray) -> np.ndarray:
+        out = self._arrays.get(id(a))
+        if out is None:
+            out = self._arrays[id(a)] = a.copy()
+        return out
+
+    def seg(self, seg: Seg) -> Seg:
+        out = self._segs.get(id(seg))
+        if out is None:
+            label = None if seg.label is None else self.rename(seg.label)
+            out = Seg(
+                self._array(seg.start), self._array(seg.end), seg.arc, label, seg.quad, seg.cubic
+            )
+            self._segs[id(seg)] = out
+        return out
+
+    def draft(self, draft: Draft) -> Draft:
+        out = self._drafts.get(id(draft))
+        if out is None:
+            out = Draft(
+                self.rename(draft.name),
+                [self.seg(s) for s in draft.segs],
+                draft.translation.copy(),
+                draft.label,
+                draft.rotation,
+            )
+            self._drafts[id(draft)] = out
+        return out
+
+    def item(self, item: tuple[Draft, Seg]) -> tuple[Draft, Seg]:
+        return (self.draft(item[0]), self.seg(item[1]))
+
+    def interface(self, interface: Interface) -> Interface:
+        out = Interface([self.item(it) for it in interface.items])
+        out.ruffle, out.flip = list(interface.ruffle), list(interface.flip)
+        out.right_wrong = list(interface.right_wrong)
+        return out
+
+    def seam(self, seam: Seam) -> Seam:
+        return (self.item(seam[0]), self.item(seam[1]), *seam[2:])
+
+
 def stitch(a: tuple[Draft, Seg], b: tuple[Draft, Seg], right_wrong: bool = False) -> Seam:
     return (a, b, right_wrong) if right_wrong else (a, b)
 

@@ -58,6 +58,7 @@ as GarmentCode does: a piece split off by a later stitch keeps no label.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -66,6 +67,7 @@ from aipparel.garments.builder.bodice import Torso, fitted_back, fitted_front, t
 from aipparel.garments.builder.collars import build_collar, neckline_shapes
 from aipparel.garments.builder.cut_corner import cut_corner
 from aipparel.garments.builder.draft import (
+    Copier,
     Draft,
     Interface,
     Part,
@@ -101,6 +103,30 @@ class Half:
     seams: list[Seam]
     back: Torso
     interfaces: dict[str, Interface] = field(default_factory=dict)
+
+    def copy(self, name: str) -> Half:
+        """This half as the half ``name`` builds: the same edges, with every panel
+        name and edge label of this half's name (``right`` -> ``left``) renamed.
+        Building a symmetric top's left half repeats its right half's every step
+        with the same numbers; the copy is that result without the work."""
+        old = self.back.draft.name.split("_", 1)[0]
+        word = re.compile(rf"(?<![a-z]){old}(?![a-z])")
+        c = Copier(lambda text: word.sub(name, text, count=1))
+        back = self.back
+        return Half(
+            [c.draft(d) for d in self.drafts],
+            [c.seam(st) for st in self.seams],
+            Torso(
+                c.draft(back.draft),
+                {k: [c.seg(sg) for sg in v] for k, v in back.groups.items()},
+                back.body,
+                back.width,
+                back.kind,
+                [c.seam(st) for st in back.seams],
+                back.bottom_ruffle,
+            ),
+            {k: c.interface(v) for k, v in self.interfaces.items()},
+        )
 
 
 def _tan(body: dict) -> float:
@@ -367,13 +393,10 @@ class ShirtStart:
         length (refused first when clearly over)."""
         design = self.design
         right = finish_half(self.right, max_length)
-        left = build_half(
-            "left",
-            self.body,
-            left_design(design),
-            self.fitted,
-            check_folds=design["left"]["enable_asym"],
-        )
+        if design["left"]["enable_asym"]:
+            left = build_half("left", self.body, left_design(design), self.fitted)
+        else:  # built exactly as the right half (tests check the copy)
+            left = right.copy("left")
         for draft in left.drafts:
             draft.mirror()
 
