@@ -311,30 +311,61 @@ def edge_length_bounds(panel: Panel, index: int) -> tuple[float, float]:
     return chord, float(np.hypot(*np.diff(cp, axis=0).T).sum())
 
 
+#: Bernstein weights of degree 2 and 3 at t = k / n, k < n, by (degree, n)
+_OUTLINE_W: dict[tuple[int, int], np.ndarray] = {}
+
+
+def _outline_weights(degree: int, n: int) -> np.ndarray:
+    w = _OUTLINE_W.get((degree, n))
+    if w is None:
+        t = np.linspace(0.0, 1.0, n + 1)[:-1, None]
+        u = 1.0 - t
+        w = np.hstack([math.comb(degree, k) * u ** (degree - k) * t**k for k in range(degree + 1)])
+        _OUTLINE_W[(degree, n)] = w
+    return w
+
+
+def _bezier_outline(s: tuple, e: tuple, c: Quadratic | Cubic, tolerance: float) -> np.ndarray:
+    """A Bezier edge's outline points (its end left out), from plain floats:
+    the controls as :func:`bezier_controls` gives them, as many segments as
+    :func:`_bezier_segments` chooses."""
+    (sx, sy), (ex, ey) = s, e
+    dx, dy = ex - sx, ey - sy
+    rel = (c.control,) if isinstance(c, Quadratic) else (c.control1, c.control2)
+    cp = [(sx, sy), *((sx + u * dx + v * -dy, sy + u * dy + v * dx) for u, v in rel), (ex, ey)]
+    degree = len(cp) - 1
+    worst = 0.0
+    for (ax, ay), (bx, by), (cx, cy) in zip(cp, cp[1:], cp[2:], strict=False):
+        worst = max(worst, math.hypot((cx - bx) - (bx - ax), (cy - by) - (by - ay)))
+    bound = degree * (degree - 1) * worst / 8
+    n = int(min(max(math.ceil(math.sqrt(bound / tolerance)), 4), 128))
+    return _outline_weights(degree, n) @ np.array(cp)
+
+
 def panel_outline(panel: Panel, tolerance: float = 0.05) -> np.ndarray:
     """The closed outline as an (M, 2) polygon (first point not repeated)."""
     parts = []
-    vertices = np.asarray(panel.vertices, dtype=float)
+    vertices = panel.vertices
     for edge in panel.edges:
         c = edge.curvature
+        s = vertices[edge.start]
         if c is None:  # a straight edge adds its start point
-            parts.append(vertices[edge.start][None])
+            parts.append([s])
             continue
-        s, e = vertices[edge.start], vertices[edge.end]
-        if np.array_equal(s, e):
-            parts.append(s[None])
+        e = vertices[edge.end]
+        if s == e:
+            parts.append([s])
             continue
         if isinstance(c, Circle):  # one arc geometry for both the count and the points
             arc = arc_geometry(s, e, c.radius, c.large_arc, c.right)
             pts = arc.point(np.linspace(0.0, 1.0, _arc_segments(arc, tolerance) + 1)[:-1])
         else:
-            cp = bezier_controls(s, e, c)
-            pts = _bezier(cp, np.linspace(0.0, 1.0, _bezier_segments(cp, tolerance) + 1)[:-1])
+            pts = _bezier_outline(s, e, c, tolerance)
         pts[0] = s  # exactly the vertex, not cos/sin of it
         parts.append(pts)
     if not parts:
         return np.zeros((0, 2))
-    return np.vstack(parts)
+    return np.vstack(parts).astype(float, copy=False)
 
 
 def edge_area_term(s: np.ndarray, e: np.ndarray, curvature: Curvature | None) -> float:

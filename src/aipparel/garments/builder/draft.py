@@ -134,7 +134,8 @@ class Seg:
 
     def length(self) -> float:
         if self.arc is None and not self.is_curve:
-            return float(np.hypot(*(self.end - self.start)))
+            (sx, sy), (ex, ey) = self.start.tolist(), self.end.tolist()
+            return math.hypot(ex - sx, ey - sy)
         key = ("length", *self.key())
         out = _MEASURES.get(key)
         if out is None:
@@ -385,7 +386,7 @@ class Draft:
         euler = _euler(self.rotation, degrees=False)
         euler[1] *= -1
         euler[2] *= -1
-        self.rotate_to(Rotation.from_euler("XYZ", euler))
+        self.rotation = Rotation.from_euler("XYZ", euler)
         self.autonorm()
         return self
 
