@@ -370,7 +370,8 @@ def lbfgsb(fun_and_grad, x0: np.ndarray, maxiter: int = 15000, maxfun: int = 150
             20, ln_task,
         )  # fmt: skip
         if task[0] == 3:
-            if last_x is None or not np.array_equal(x, last_x):
+            # a new point (compared by its bytes: a -0.0 for 0.0 costs the same)
+            if last_x is None or x.tobytes() != last_x.tobytes():
                 last_x = x.copy()
                 f, g = fun_and_grad(last_x)
                 f, g = float(f), np.array(g, dtype=np.float64)
@@ -449,9 +450,8 @@ def curve_match_tangents(seg: Seg, tan0, tan1, target_len: float) -> Seg:
 
     def moved(x: np.ndarray) -> np.ndarray:
         out = cp.copy()
-        out[1] = cp[1] + x[0:2]
-        out[2] = cp[2] + x[2:4]
-        out[3] = cp[3] + chord * x[4]
+        out[1:3] += x[0:4].reshape(2, 2)
+        out[3] += chord * x[4]
         return out
 
     if _EXACT[0]:
