@@ -14,6 +14,8 @@ from aipparel.garments.builder import operators
 from aipparel.garments.builder.cut_corner import box_least_squares
 from aipparel.garments.builder.draft import cubic
 from aipparel.garments.builder.operators import (
+    _unit_misfit,
+    bfgs,
     curve_match_tangents,
     garmentcode_fits,
     lbfgsb,
@@ -36,6 +38,29 @@ def test_lbfgsb_takes_scipys_iterates(x0):
     got = lbfgsb(_rosenbrock, np.array(x0))
     assert np.array_equal(got, want)  # the same routine, the same steps
     assert np.allclose(got, 1.0, atol=1e-3)
+
+
+@pytest.mark.parametrize("x0", [[-1.2, 1.0], [0.0, 0.0, 0.0, 0.0, 0.0], [2.0, -1.0, 0.5]])
+def test_bfgs_takes_scipys_iterates(x0):
+    want = minimize(_rosenbrock, np.array(x0), jac=True).x
+    got = bfgs(_rosenbrock, np.array(x0))
+    assert np.array_equal(got, want)
+    assert np.allclose(got, 1.0, atol=1e-3)
+
+
+def test_bfgs_takes_scipys_iterates_on_tangent_fits():
+    """The quadratic tangent fits (one target tangent, a flat valley where the
+    end point depends on every step): bit for bit scipy's BFGS."""
+    rng = np.random.default_rng(2)
+    for _ in range(200):
+        angle = rng.uniform(-np.pi, np.pi)
+        target = np.array([np.cos(angle), np.sin(angle)])
+        x0 = np.array([rng.choice([0.25, 0.5, 0.75]), rng.normal(0, 0.2)])
+
+        def cost(cp, target=target):
+            return _unit_misfit(cp, target)
+
+        assert np.array_equal(bfgs(cost, x0), minimize(cost, x0, jac=True).x)
 
 
 def test_match_cost_gradient_is_exact():

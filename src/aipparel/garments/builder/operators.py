@@ -3,7 +3,7 @@
 - :func:`curve_from_tangents`: a quadratic between two points whose end tangents
   come as close as possible to given directions (GarmentCode fits the control
   point by minimising the squared tangent differences from a starting guess;
-  so do we, with scipy's BFGS).
+  so do we, with BFGS on scipy's line search: :func:`bfgs`).
 - :func:`subdivide_len` / :func:`subdivide_param`: cut an edge by shares of its
   length or of its curve parameter.
 - :func:`cut_into_edge`: insert a shape (a dart, a slit, a godet's opening) into
@@ -126,7 +126,7 @@ def curve_from_tangents(start, end, tan0=None, tan1=None, guess=(0.5, 0.0)) -> S
     if _EXACT[0]:  # GarmentCode's BFGS with finite differences
         cp = remembered_fit("tangents-exact", inputs, lambda: minimize(cost, x0).x)
     else:
-        cp = remembered_fit("tangents", inputs, lambda: minimize(cost_and_grad, x0, jac=True).x)
+        cp = remembered_fit("tangents", inputs, lambda: bfgs(cost_and_grad, x0))
     return Seg(np.asarray(start, dtype=float), np.asarray(end, dtype=float), quad=(cp[0], cp[1]))
 
 
@@ -385,6 +385,64 @@ def lbfgsb(fun_and_grad, x0: np.ndarray, maxiter: int = 15000, maxfun: int = 150
     return last_x if last_x is not None else x
 
 
+def bfgs(fun_and_grad, x0: np.ndarray, gtol: float = 1e-5) -> np.ndarray:
+    """``scipy.optimize.minimize(fun_and_grad, x0, jac=True).x`` (BFGS with
+    scipy's defaults): the same textbook BFGS iterates on scipy's Wolfe line
+    search (``scalar_search_wolfe1``, scipy is pinned; tests check the results
+    are equal), without ``minimize``'s per-call setup and per-evaluation
+    bookkeeping, which cost several times the small fits themselves. Where that
+    line search fails, ``minimize`` itself solves the problem (it then tries
+    another line search)."""
+    from scipy.optimize._linesearch import scalar_search_wolfe1
+
+    x = np.asarray(x0, dtype=float).flatten()
+    n = len(x)
+    f, g = fun_and_grad(x)
+    f, g = float(f), np.asarray(g, dtype=float)
+    eye = np.eye(n, dtype=int)
+    h = eye
+    older = f + np.linalg.norm(g) / 2
+    last: list = [None, 0.0, g]  # the last point evaluated (bytes), its value and gradient
+
+    def evaluate(point: np.ndarray) -> None:
+        if point.tobytes() != last[0]:
+            value, grad = fun_and_grad(point)
+            last[:] = [point.tobytes(), float(value), np.asarray(grad, dtype=float)]
+
+    for _ in range(200 * n):
+        if np.max(np.abs(g)) <= gtol:
+            break
+        p = -np.dot(h, g)
+        last[2] = g
+
+        def phi(step: float, x=x, p=p) -> float:
+            evaluate(x + step * p)
+            return last[1]
+
+        def derphi(step: float, x=x, p=p) -> float:
+            evaluate(x + step * p)
+            return float(np.dot(last[2], p))
+
+        step, f_new, f = scalar_search_wolfe1(
+            phi, derphi, f, older, float(np.dot(g, p)), amax=1e100, amin=1e-100
+        )
+        if step is None:
+            return minimize(fun_and_grad, x0, jac=True).x
+        older, f = f, f_new
+        sk = step * p
+        x = x + sk
+        yk = last[2] - g
+        g = last[2]
+        if np.max(np.abs(g)) <= gtol or step * np.linalg.norm(p) <= 0 or not np.isfinite(f):
+            break
+        rho_inv = float(np.dot(yk, sk))
+        rho = 1000.0 if rho_inv == 0.0 else 1.0 / rho_inv
+        a1 = eye - sk[:, None] * yk[None, :] * rho
+        a2 = eye - yk[:, None] * sk[None, :] * rho
+        h = np.dot(a1, np.dot(h, a2)) + rho * sk[:, None] * sk[None, :]
+    return x
+
+
 def match_cost(p: np.ndarray, t0, t1, target_len: float) -> tuple[float, np.ndarray]:
     """GarmentCode's tangent-fit cost of the cubic with control points ``p`` (4x2)
     without the slide term, and its gradient by ``p`` (4x2). ``t0``/``t1`` are
@@ -494,6 +552,7 @@ def curve_match_tangents(seg: Seg, tan0, tan1, target_len: float) -> Seg:
 
 __all__ = [
     "add_dart",
+    "bfgs",
     "garmentcode_fits",
     "lbfgsb",
     "match_cost",

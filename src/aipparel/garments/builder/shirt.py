@@ -5,7 +5,15 @@ front and a back torso panel (:mod:`bodice`: T-shirt panels for ``Shirt``, the
 fitted block for ``FittedShirt``) with, unless it is strapless, a sleeve cut
 into its shoulder corners and a neckline (and collar) cut into its neck
 corners. The left half is built the same way, as a right half named ``left``,
-then mirrored about the body's mid-plane (:meth:`Draft.mirror`).
+then mirrored about the body's mid-plane (:meth:`Draft.mirror`); for a
+symmetric top that build would repeat the right half's every step with the
+same numbers, so the left half is the right half's renamed copy
+(:meth:`Half.copy`, tested equal to building it).
+
+A top is built in two stages (:func:`start_shirt`, then ``.finish()``): the
+right half's torso is cut for its armhole and neckline and checked for folds
+first, so that the builder makes the garment's other parts only for a top that
+can be made.
 
 One half, in order (the order matters: stitches split edges as they are made):
 
@@ -88,10 +96,11 @@ FRONT_Z, BACK_Z = 30.0, -25.0
 LENGTH_MARGIN = 0.5
 #: how many times the share of its area that ``validate`` allows a torso must
 #: fold over itself to be refused early. Measured on the 5,458 torsos of 4,000
-#: sampled designs: the final share (after the seams split the edges) is 0.88
-#: to 1.003 times the early one, so no early refusal is one the final check
-#: would accept
-FOLD_MARGIN = 1.25
+#: sampled designs: near the threshold (0.3 to 3 times it, 175 torsos) the final
+#: share, after the seams split the edges, is 0.998 to 1.0015 times the early
+#: one (0.88 at the least, on a sliver a thousand times below the threshold), so
+#: no early refusal is one the final check would accept
+FOLD_MARGIN = 1.01
 
 
 @dataclass
