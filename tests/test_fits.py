@@ -79,6 +79,30 @@ def test_match_cost_gradient_is_exact():
         assert check_grad(f, g, p.ravel()) < 1e-5 * max(1.0, np.linalg.norm(g(p.ravel())))
 
 
+def test_match_kernel_is_match_cost_with_the_slide():
+    """The compiled cost the default sleeve fit minimises: match_cost of the
+    moved cubic plus 0.001 slide^2, and its gradient by the 5 unknowns."""
+    kernel = operators.match_kernel()
+    rng = np.random.default_rng(7)
+    for _ in range(100):
+        cp = rng.normal(size=(4, 2)) * 5
+        chord = (cp[3] - cp[0]) / np.linalg.norm(cp[3] - cp[0])
+        x = rng.normal(size=5) * 0.3
+        t0, t1 = (v / np.linalg.norm(v) for v in rng.normal(size=(2, 2)))
+        length = float(rng.uniform(5, 30))
+        f, g = kernel(
+            x, cp, chord, np.array([t0, t1]), length, operators._ROWS, operators._GL_W,
+            operators._LENCW, operators._N_LEN, operators._N_CURV,
+        )  # fmt: skip
+        p = cp.copy()
+        p[1:3] += x[:4].reshape(2, 2)
+        p[3] += chord * x[4]
+        want_f, want_g = match_cost(p, tuple(t0), tuple(t1), length)
+        want = [*want_g[1], *want_g[2], want_g[3] @ chord + 0.002 * x[4]]
+        assert f == pytest.approx(want_f + 0.001 * x[4] ** 2, rel=1e-12)
+        assert np.allclose(g, want, rtol=1e-10, atol=1e-10)
+
+
 def test_match_cost_length_term_is_the_curve_length():
     seg = cubic([-10.0, -8.0], [0.0, 0.0], (0.3, -0.2), (0.6, 0.2))
     p = seg.controls()

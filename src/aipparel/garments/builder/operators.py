@@ -489,6 +489,97 @@ def match_cost(p: np.ndarray, t0, t1, target_len: float) -> tuple[float, np.ndar
     return cost, grad
 
 
+def _match_terms(x, cp, chord, targets, target_len, rows, glw, lencw, n_len, n_curv):
+    """:func:`match_cost` of the cubic ``cp`` moved by ``x`` (its inner controls
+    by x[0:4], its end along ``chord`` by x[4]), plus the slide term, and the
+    gradient by ``x``: the cost L-BFGS-B minimises in the default mode, written
+    as loops over the samples for numba (:func:`match_kernel`). The same terms
+    as :func:`match_cost`, summed in another order (tests compare them)."""
+    p = cp.copy()
+    p[1, 0] += x[0]
+    p[1, 1] += x[1]
+    p[2, 0] += x[2]
+    p[2, 1] += x[3]
+    p[3, 0] += chord[0] * x[4]
+    p[3, 1] += chord[1] * x[4]
+    n_rows = rows.shape[0]
+    qx, qy = np.empty(n_rows), np.empty(n_rows)
+    for i in range(n_rows):  # B' at the length samples, then B' and B'' at the curvature ones
+        qx[i] = (
+            rows[i, 0] * p[0, 0]
+            + rows[i, 1] * p[1, 0]
+            + rows[i, 2] * p[2, 0]
+            + rows[i, 3] * p[3, 0]
+        )
+        qy[i] = (
+            rows[i, 0] * p[0, 1]
+            + rows[i, 1] * p[1, 1]
+            + rows[i, 2] * p[2, 1]
+            + rows[i, 3] * p[3, 1]
+        )
+    g = np.zeros((4, 2))
+    total = 0.0
+    for i in range(n_len):
+        total += glw[i] * math.sqrt(qx[i] * qx[i] + qy[i] * qy[i])
+    miss = total - target_len
+    for i in range(n_len):
+        scale = 2 * miss / math.sqrt(qx[i] * qx[i] + qy[i] * qy[i])
+        for k in range(4):
+            g[k, 0] += lencw[k, i] * qx[i] * scale
+            g[k, 1] += lencw[k, i] * qy[i] * scale
+    cost = miss * miss
+    for end in range(2):  # unit end tangents against their targets
+        a, b = 2 * end, 2 * end + 1
+        dx, dy = 3 * (p[b, 0] - p[a, 0]), 3 * (p[b, 1] - p[a, 1])
+        n = math.hypot(dx, dy)
+        ux, uy = dx / n, dy / n
+        rx, ry = ux - targets[end, 0], uy - targets[end, 1]
+        cost += rx * rx + ry * ry
+        along = ux * rx + uy * ry
+        gx, gy = 6 * (rx - ux * along) / n, 6 * (ry - uy * along) / n
+        g[b, 0] += gx
+        g[b, 1] += gy
+        g[a, 0] -= gx
+        g[a, 1] -= gy
+    best, j = -1.0, 0  # the largest curvature, differentiated where it is taken
+    for i in range(n_len, n_len + n_curv):
+        d1x, d1y, d2x, d2y = qx[i], qy[i], qx[i + n_curv], qy[i + n_curv]
+        sq = d1x * d1x + d1y * d1y
+        kappa = abs(d1x * d2y - d1y * d2x) / (sq * math.sqrt(sq))
+        if kappa > best:
+            best, j = kappa, i
+    dx, dy, ddx, ddy = qx[j], qy[j], qx[j + n_curv], qy[j + n_curv]
+    cross = dx * ddy - dy * ddx
+    cost += best * best
+    n2 = dx * dx + dy * dy
+    inv3 = (1.0 if cross >= 0 else -1.0) / (n2 * math.sqrt(n2))
+    fac = 3 * abs(cross) / (n2 * n2 * math.sqrt(n2))
+    for m in range(4):
+        c, e = rows[j, m], rows[j + n_curv, m]
+        g[m, 0] += 2 * best * (inv3 * (c * ddy - e * dy) - fac * dx * c)
+        g[m, 1] += 2 * best * (inv3 * (e * dx - c * ddx) - fac * dy * c)
+    out = np.empty(5)
+    out[0], out[1], out[2], out[3] = g[1, 0], g[1, 1], g[2, 0], g[2, 1]
+    out[4] = g[3, 0] * chord[0] + g[3, 1] * chord[1] + 0.002 * x[4]
+    return cost + 0.001 * x[4] * x[4], out
+
+
+#: the sample rows and weights as contiguous arrays, the layout numba compiles for
+_ROWS, _LENCW = np.ascontiguousarray(_ALL), np.ascontiguousarray(_LEN_CW)
+_KERNEL: list = []
+
+
+def match_kernel():
+    """:func:`_match_terms` compiled by numba on first use (about 2 s, then
+    loaded from numba's cache next to this file): about 15 times faster than
+    the same cost in numpy, which decides the speed of the sleeve and hood fits."""
+    if not _KERNEL:
+        import numba
+
+        _KERNEL.append(numba.njit(cache=True)(_match_terms))
+    return _KERNEL[0]
+
+
 def curve_match_tangents(seg: Seg, tan0, tan1, target_len: float) -> Seg:
     """The cubic ``seg`` reshaped to leave along ``tan0``, arrive along ``tan1``
     and be ``target_len`` long.
@@ -531,19 +622,21 @@ def curve_match_tangents(seg: Seg, tan0, tan1, target_len: float) -> Seg:
             return minimize(cost, np.zeros(5), method="L-BFGS-B").x
 
     else:
-        t0, t1 = (float(tan0[0]), float(tan0[1])), (float(tan1[0]), float(tan1[1]))
-        cx, cy = float(chord[0]), float(chord[1])
-
-        def cost_and_grad(x: np.ndarray) -> tuple[float, np.ndarray]:
-            f, g = match_cost(moved(x), t0, t1, target_len)
-            slide = float(x[4])
-            out = np.array(
-                [g[1, 0], g[1, 1], g[2, 0], g[2, 1], g[3, 0] * cx + g[3, 1] * cy + 0.002 * slide]
-            )
-            return f + 0.001 * slide * slide, out
+        kernel = match_kernel()
+        args = (
+            np.ascontiguousarray(cp),
+            np.ascontiguousarray(chord),
+            np.array([tan0, tan1], dtype=float),
+            float(target_len),
+            _ROWS,
+            _GL_W,
+            _LENCW,
+            _N_LEN,
+            _N_CURV,
+        )
 
         def solve() -> np.ndarray:
-            return lbfgsb(cost_and_grad, np.zeros(5))
+            return lbfgsb(lambda x: kernel(x, *args), np.zeros(5))
 
     kind = "match-exact" if _EXACT[0] else "match"
     x = remembered_fit(kind, (cp, tan0, tan1, float(target_len)), solve)
@@ -556,6 +649,7 @@ __all__ = [
     "garmentcode_fits",
     "lbfgsb",
     "match_cost",
+    "match_kernel",
     "remembered_fit",
     "cubic_length",
     "curve_match_tangents",
