@@ -94,6 +94,16 @@ def test_bow_tie_is_an_error_and_a_graze_is_a_sliver():
     assert fold_share(_rect("r", 10, 10)) == 0.0
 
 
+def test_unlocated_crossings_give_the_same_codes():
+    verts = ((0.0, 0.0), (10.0, 10.0), (10.0, 0.0), (0.0, 10.0))
+    bow = Panel("bow", verts, tuple(Edge(i, (i + 1) % 4) for i in range(4)), (0.0, 0.0, 10.0))
+    pattern = Pattern({"bow": bow, "r": _rect("r", 10, 10)})
+    located, unlocated = validate(pattern), validate(pattern, locate=False)
+    assert [f.code for f in located] == [f.code for f in unlocated]
+    (f,) = [f for f in unlocated if f.code == "self_intersection"]
+    assert f.panel == "bow" and f.edge is None and "the outline crosses itself" in f.message
+
+
 def test_panel_order_findings():
     a = _rect("a", 10, 10)
     pattern = Pattern({"a": a, "b": _rect("b", 5, 5)}, (), ("a", "a", "ghost"))

@@ -22,10 +22,25 @@ from aipparel.pattern.spec import Circle, Cubic, Curvature, Edge, Panel, Quadrat
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 _GL_T = 0.5 * (_GL_X + 1.0)
 _GL_W = 0.5 * _GL_W
+#: (weight, t, 1 - t) per node as plain floats
+_GL_NODES = [(w, t, 1.0 - t) for w, t in zip(_GL_W.tolist(), _GL_T.tolist(), strict=True)]
 
 
 def _as_point(p) -> np.ndarray:
     return np.asarray(p, dtype=float)
+
+
+def _xy(p) -> tuple[float, float]:
+    """A point (tuple, list or array) as two plain floats: the small fixed-size
+    formulas below run on Python floats, several times faster than on arrays
+    of two, with the same IEEE operations in the same order."""
+    x, y = p.tolist() if isinstance(p, np.ndarray) else p
+    return float(x), float(y)
+
+
+def _hypot(x: float, y: float) -> float:
+    # numpy's hypot (the C library's), which math.hypot differs from in the last bit
+    return float(np.hypot(x, y))
 
 
 # --------------------------------------------------------------------------- relative <-> absolute
@@ -53,14 +68,15 @@ def abs_to_rel(start, end, point) -> np.ndarray:
 
 def bezier_controls(start, end, curvature: Quadratic | Cubic) -> np.ndarray:
     """All control points of the Bezier in absolute coordinates, (3, 2) or (4, 2)."""
-    s, e = _as_point(start), _as_point(end)
-    rel = (
-        [curvature.control]
-        if isinstance(curvature, Quadratic)
-        else [curvature.control1, curvature.control2]
-    )
-    inner = rel_to_abs(s, e, np.array(rel, dtype=float))
-    return np.vstack([s, inner, e])
+    return np.array(_controls(_xy(start), _xy(end), curvature))
+
+
+def _controls(s: tuple, e: tuple, c: Quadratic | Cubic) -> list[tuple[float, float]]:
+    """:func:`bezier_controls` as a list of float pairs (as :func:`rel_to_abs`)."""
+    (sx, sy), (ex, ey) = s, e
+    dx, dy = ex - sx, ey - sy
+    rel = (c.control,) if isinstance(c, Quadratic) else (c.control1, c.control2)
+    return [(sx, sy), *((sx + u * dx + v * -dy, sy + u * dy + v * dx) for u, v in rel), (ex, ey)]
 
 
 # --------------------------------------------------------------------------- circular arcs
@@ -87,23 +103,23 @@ class Arc:
 def arc_geometry(start, end, radius: float, large_arc: bool, right: bool) -> Arc:
     """Centre and sweep of an SVG-style arc. A radius below half the chord is
     raised to half the chord (what SVG renderers do); :func:`validate` flags it."""
-    s, e = _as_point(start), _as_point(end)
-    d = e - s
-    chord = float(np.hypot(*d))
+    (sx, sy), (ex, ey) = _xy(start), _xy(end)
+    dx, dy = ex - sx, ey - sy
+    chord = _hypot(dx, dy)
     if chord == 0.0:
         raise ValueError("arc between coincident points")
     r = max(float(radius), chord / 2)
     h = math.sqrt(max(r * r - chord * chord / 4, 0.0))
-    n_left = np.array([-d[1], d[0]]) / chord
     side = (1.0 if right else -1.0) * (-1.0 if large_arc else 1.0)
-    center = (s + e) / 2 + n_left * h * side
-    theta0 = math.atan2(s[1] - center[1], s[0] - center[0])
-    theta1 = math.atan2(e[1] - center[1], e[0] - center[0])
+    cx = (sx + ex) / 2 + -dy / chord * h * side
+    cy = (sy + ey) / 2 + dx / chord * h * side
+    theta0 = math.atan2(sy - cy, sx - cx)
+    theta1 = math.atan2(ey - cy, ex - cx)
     # the sweep from the two end angles (not asin(chord / 2r), which loses digits
     # near a semicircle): counter-clockwise when bulging right, clockwise otherwise
     ccw = (theta1 - theta0) % (2 * math.pi)
     sweep = ccw if right else ccw - 2 * math.pi
-    return Arc(center, r, theta0, sweep)
+    return Arc(np.array([cx, cy]), r, theta0, sweep)
 
 
 def arc_apex(start, end, radius: float, large_arc: bool, right: bool) -> np.ndarray:
@@ -167,7 +183,8 @@ def _bezier_derivative(cp: np.ndarray, t: np.ndarray) -> np.ndarray:
 
 
 def edge_length(start, end, curvature: Curvature | None) -> float:
-    """Exact length: closed form for lines and arcs, adaptive quadrature for Beziers."""
+    """Exact length: closed form for lines and arcs, adaptive quadrature for Beziers
+    (:func:`bezier_length`)."""
     s, e = _as_point(start), _as_point(end)
     if curvature is None:
         return float(np.hypot(*(e - s)))
@@ -175,59 +192,23 @@ def edge_length(start, end, curvature: Curvature | None) -> float:
         if np.array_equal(s, e):
             return 0.0
         return arc_geometry(s, e, curvature.radius, curvature.large_arc, curvature.right).length
-    cp = bezier_controls(s, e, curvature)
-    cuts = [0.0, *_speed_minima(cp), 1.0]
-    return sum(
-        _bezier_length(cp, a, b, _gl_speed_integral(cp, a, b), 0)
-        for a, b in zip(cuts, cuts[1:], strict=False)
-    )
+    return bezier_length(bezier_controls(s, e, curvature))
 
 
-def _speed_minima(cp: np.ndarray) -> list[float]:
-    """Parameters in (0, 1) where |B'(t)|^2 is stationary. The speed can reach
-    zero only there (a cusp, where the curve turns back), and the integrand's kink
-    is then put at an interval end, where Gauss-Legendre converges fast."""
-    deg = len(cp) - 1
-    d = deg * np.diff(cp, axis=0)  # control points of B', degree deg - 1
-    if deg == 2:  # B'(t) = d0 + t (d1 - d0), coefficients in ascending powers
-        p = np.array([d[0], d[1] - d[0]])
-    else:  # B'(t) = d0 (1-t)^2 + 2 d1 t (1-t) + d2 t^2
-        p = np.array([d[0], 2 * (d[1] - d[0]), d[0] - 2 * d[1] + d[2]])
-    sq = np.convolve(p[:, 0], p[:, 0]) + np.convolve(p[:, 1], p[:, 1])  # |B'|^2, ascending
-    slope = np.polynomial.polynomial.polyder(sq)
-    scale = float(np.max(np.abs(slope))) if len(slope) else 0.0
-    if scale == 0.0:
-        return []
-    slope = np.where(np.abs(slope) <= 1e-14 * scale, 0.0, slope)
-    nz = np.flatnonzero(slope)
-    if len(nz) == 0 or nz[-1] == 0:
-        return []
-    roots = np.polynomial.polynomial.polyroots(slope[: nz[-1] + 1])
-    return sorted(
-        float(r.real) for r in roots if abs(r.imag) < 1e-12 and 1e-12 < r.real < 1 - 1e-12
-    )
+def bezier_length(cp: np.ndarray) -> float:
+    """Arc length of the Bezier with control points ``cp`` ((3, 2) or (4, 2)), to
+    about 1e-12 relative.
 
+    The parameter range is cut where |B'(t)|^2 is stationary: the speed can
+    reach zero only there (a cusp, where the curve turns back), and its kink
+    then sits at an interval end, where Gauss-Legendre converges fast. Each
+    piece gets 16-point Gauss-Legendre, halved until the two halves agree with
+    the whole to 1e-12 relative (30 levels at most). Compiled by numba
+    (:mod:`aipparel.pattern.compiled`, loaded on the first curve measured)."""
+    from aipparel.pattern import compiled
 
-# 16-point Gauss-Legendre on [0, 1] for the adaptive Bezier length
-_LX, _LW = np.polynomial.legendre.leggauss(16)
-_LT, _LW = 0.5 * (_LX + 1.0), 0.5 * _LW
-
-
-def _gl_speed_integral(cp: np.ndarray, a: float, b: float) -> float:
-    t = a + (b - a) * _LT
-    d = _bezier_derivative(cp, t)
-    return float((b - a) * np.sum(_LW * np.hypot(d[:, 0], d[:, 1])))
-
-
-def _bezier_length(cp: np.ndarray, a: float, b: float, whole: float, depth: int) -> float:
-    """Adaptive Gauss-Legendre: split until the halves agree with the whole to 1e-12
-    relative (a cusp, where the speed has a kink, only costs a few more levels)."""
-    m = 0.5 * (a + b)
-    left = _gl_speed_integral(cp, a, m)
-    right = _gl_speed_integral(cp, m, b)
-    if abs(left + right - whole) <= 1e-12 * max(abs(whole), 1e-300) or depth >= 30:
-        return left + right
-    return _bezier_length(cp, a, m, left, depth + 1) + _bezier_length(cp, m, b, right, depth + 1)
+    cp = np.ascontiguousarray(cp, dtype=float)
+    return float(compiled.bezier_length(cp, compiled.GL16_T, compiled.GL16_W))
 
 
 def _arc_segments(arc: Arc, tolerance: float) -> int:
@@ -329,10 +310,7 @@ def _bezier_outline(s: tuple, e: tuple, c: Quadratic | Cubic, tolerance: float) 
     """A Bezier edge's outline points (its end left out), from plain floats:
     the controls as :func:`bezier_controls` gives them, as many segments as
     :func:`_bezier_segments` chooses."""
-    (sx, sy), (ex, ey) = s, e
-    dx, dy = ex - sx, ey - sy
-    rel = (c.control,) if isinstance(c, Quadratic) else (c.control1, c.control2)
-    cp = [(sx, sy), *((sx + u * dx + v * -dy, sy + u * dy + v * dx) for u, v in rel), (ex, ey)]
+    cp = _controls(s, e, c)
     degree = len(cp) - 1
     worst = 0.0
     for (ax, ay), (bx, by), (cx, cy) in zip(cp, cp[1:], cp[2:], strict=False):
@@ -382,10 +360,26 @@ def edge_area_term(s: np.ndarray, e: np.ndarray, curvature: Curvature | None) ->
             r * (cx * (math.sin(a1) - math.sin(a0)) - cy * (math.cos(a1) - math.cos(a0)))
             + r * r * arc.sweep
         )
-    cp = bezier_controls(s, e, curvature)
-    p = _bezier(cp, _GL_T)
-    d = _bezier_derivative(cp, _GL_T)
-    return float(np.sum(_GL_W * (p[:, 0] * d[:, 1] - p[:, 1] * d[:, 0])))
+    cp = _controls(_xy(s), _xy(e), curvature)
+    terms = []
+    if len(cp) == 3:
+        (ax, ay), (bx, by), (cx, cy) = cp
+        for w, t, u in _GL_NODES:
+            px = u * u * ax + 2 * u * t * bx + t * t * cx
+            py = u * u * ay + 2 * u * t * by + t * t * cy
+            qx = 2 * u * (bx - ax) + 2 * t * (cx - bx)
+            qy = 2 * u * (by - ay) + 2 * t * (cy - by)
+            terms.append(w * (px * qy - py * qx))
+    else:
+        (ax, ay), (bx, by), (cx, cy), (dx, dy) = cp
+        for w, t, u in _GL_NODES:
+            px = u**3 * ax + 3 * u * u * t * bx + 3 * u * t * t * cx + t**3 * dx
+            py = u**3 * ay + 3 * u * u * t * by + 3 * u * t * t * cy + t**3 * dy
+            qx = 3 * u * u * (bx - ax) + 6 * u * t * (cx - bx) + 3 * t * t * (dx - cx)
+            qy = 3 * u * u * (by - ay) + 6 * u * t * (cy - by) + 3 * t * t * (dy - cy)
+            terms.append(w * (px * qy - py * qx))
+    r = terms  # summed as numpy sums 8 numbers (pairwise), for the same last bit
+    return ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
 
 
 def panel_signed_area(panel: Panel) -> float:

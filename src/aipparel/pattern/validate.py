@@ -156,7 +156,9 @@ def structural_errors(pattern: Pattern) -> list[Finding]:
 # --------------------------------------------------------------------------- geometry
 
 
-def _panel_geometry(name: str, panel: Panel) -> tuple[list[Finding], np.ndarray | None]:
+def _panel_geometry(
+    name: str, panel: Panel, locate: bool = True
+) -> tuple[list[Finding], np.ndarray | None]:
     """Loop, zero-length, arc and self-intersection checks; the outline when usable."""
     out: list[Finding] = []
     base = panel_path(name)
@@ -227,7 +229,7 @@ def _panel_geometry(name: str, panel: Panel) -> tuple[list[Finding], np.ndarray 
             )
         )
         return out, None
-    out.extend(_crossings(name, panel, outline))
+    out.extend(_crossings(name, panel, outline, locate))
     return out, outline
 
 
@@ -241,7 +243,7 @@ def _distinct_points_below_3(outline: np.ndarray) -> bool:
     return not third.any()
 
 
-def _crossings(name: str, panel: Panel, outline: np.ndarray) -> list[Finding]:
+def _crossings(name: str, panel: Panel, outline: np.ndarray, locate: bool = True) -> list[Finding]:
     """Where the outline crosses itself, judged by the area it folds over.
 
     A crossing that folds more than ``FOLD_FRACTION`` of the panel's area (a
@@ -254,7 +256,7 @@ def _crossings(name: str, panel: Panel, outline: np.ndarray) -> list[Finding]:
     if fold is None:
         return []
     folded, covered = fold
-    pair = _first_crossing(panel)
+    pair = _first_crossing(panel) if locate else None
     what = f"edges {pair[0]} and {pair[1]} cross" if pair else "the outline crosses itself"
     base = panel_path(name)
     edge = pair[0] if pair else None
@@ -282,11 +284,11 @@ def _crossings(name: str, panel: Panel, outline: np.ndarray) -> list[Finding]:
 
 def _fold(outline: np.ndarray) -> tuple[float, float] | None:
     """(area folded over, area covered) of a self-crossing outline; None if simple."""
-    if shapely.is_simple(shapely.LinearRing(outline)):
+    if shapely.is_simple(shapely.linearrings(outline)):
         return None
     x, y = outline[:, 0], outline[:, 1]
     net = abs(float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)) / 2)
-    covered = float(shapely.make_valid(shapely.Polygon(outline)).area)
+    covered = float(shapely.area(shapely.make_valid(shapely.polygons(outline))))
     return max(covered - net, 0.0) / 2, covered
 
 
@@ -444,11 +446,14 @@ def _panel_order(pattern: Pattern) -> list[Finding]:
 # --------------------------------------------------------------------------- entry point
 
 
-def validate(pattern: Pattern, warnings: bool = True) -> list[Finding]:
+def validate(pattern: Pattern, warnings: bool = True, locate: bool = True) -> list[Finding]:
     """All findings in a stable order: per panel (file order), stitches, panel_order.
 
     ``warnings=False`` skips the checks that can only warn (orientation, stitched
     lengths): the same errors, about twice as fast, for when only validity counts.
+    ``locate=False`` does not look for the two edges of a self-crossing outline
+    (which costs more than finding that it crosses): its finding names the panel
+    only. The codes found are the same either way.
     """
     structure = structural_errors(pattern)
     findings: list[Finding] = []
@@ -458,7 +463,7 @@ def validate(pattern: Pattern, warnings: bool = True) -> list[Finding]:
         findings.extend(_panel_structure(name, panel))
         if name in broken or not panel.edges:
             continue
-        geo, outline = _panel_geometry(name, panel)
+        geo, outline = _panel_geometry(name, panel, locate)
         findings.extend(geo)
         if outline is not None:
             usable.add(name)

@@ -242,7 +242,7 @@ def build_values(d: Mapping, body: Mapping | str | os.PathLike | None = None) ->
     resolved = tuple(resolve(st) for st in stitches)
     pattern = Pattern(panels, resolved, tuple(panel_order(panels)))
     # GarmentCode's sampler drops designs with a self-intersecting panel
-    for finding in validate(pattern, warnings=False):
+    for finding in validate(pattern, warnings=False, locate=False):
         if finding.severity == "error":
             kind = "self-intersecting" if finding.code == "self_intersection" else "invalid"
             raise GarmentError(f"rejected: {kind} panel {finding.panel} ({finding.code})")

@@ -120,6 +120,8 @@ class Seg:
         return np.vstack([self.start, *inner, self.end])
 
     def at(self, t) -> np.ndarray:
+        if self.is_curve and np.ndim(t) == 0:  # one point: the same sums on floats
+            return _bezier_point(self.controls().tolist(), float(t))
         t = np.asarray(t, dtype=float)[..., None]
         if self.arc is not None:
             return self.geometry().point(t[..., 0])
@@ -165,7 +167,11 @@ class Seg:
         GarmentCode's bounding boxes use this linearisation (9 inner points on
         curves, none on lines)."""
         if self.arc is None and not self.is_curve:
-            return np.vstack([self.start, self.end])
+            return np.array([self.start, self.end])
+        return self._curve_points(inner).copy()
+
+    def _curve_points(self, inner: int = 9) -> np.ndarray:
+        """:meth:`points` of an arc or Bezier, remembered (not to be changed)."""
         key = ("points", inner, *self.key())
         pts = _MEASURES.get(key)
         if pts is None:
@@ -176,10 +182,21 @@ class Seg:
             pts = self.at(ts)
             pts[0], pts[-1] = self.start, self.end
             _remember(key, pts)
-        return pts.copy()
+        return pts
 
     def copy(self) -> Seg:
         return Seg(self.start.copy(), self.end.copy(), self.arc, self.label, self.quad, self.cubic)
+
+
+def _stacked_points(segs: list[Seg]) -> np.ndarray:
+    """The :meth:`Seg.points` of ``segs`` one after another, as one array."""
+    rows: list[np.ndarray] = []
+    for s in segs:
+        if s.arc is None and not s.is_curve:
+            rows += (s.start, s.end)
+        else:
+            rows.append(s._curve_points())
+    return np.vstack(rows)
 
 
 #: lengths and sample points of edges by their exact geometry: a garment measures
@@ -210,6 +227,29 @@ def _bernstein(n: int, t: np.ndarray) -> list[np.ndarray]:
     return [math.comb(n, k) * (1 - t) ** (n - k) * t**k for k in range(n + 1)]
 
 
+def _bezier_point(cp: list[list[float]], t: float) -> np.ndarray:
+    """:func:`_bernstein_sum` of :func:`_bernstein` at one parameter, on floats."""
+    n = len(cp) - 1
+    x = y = 0.0
+    for k, (cx, cy) in enumerate(cp):
+        w = math.comb(n, k) * _power(1 - t, n - k) * _power(t, k)
+        x = x + w * cx
+        y = y + w * cy
+    return np.array([x, y])
+
+
+def _power(x: float, k: int) -> float:
+    """``x ** k`` as numpy computes it for an array (whose cube is its own pow's,
+    not always the C library's)."""
+    if k == 0:
+        return 1.0
+    if k == 1:
+        return x
+    if k == 2:
+        return x * x
+    return float(np.power(x, k))
+
+
 def _bernstein_sum(weights: list[np.ndarray], cp: np.ndarray) -> np.ndarray:
     out = 0.0
     for w, c in zip(weights, cp, strict=True):
@@ -219,17 +259,14 @@ def _bernstein_sum(weights: list[np.ndarray], cp: np.ndarray) -> np.ndarray:
 
 _TABLE_T = np.linspace(0.0, 1.0, 4097)
 #: the Bernstein weights on the length table's parameters, for degrees 2 and 3
-_TABLE_W = {n: np.hstack(_bernstein(n, _TABLE_T[:, None])) for n in (2, 3)}
+_TABLE_W = {n: np.ascontiguousarray(np.hstack(_bernstein(n, _TABLE_T[:, None]))) for n in (2, 3)}
 
 
 def _param_at_lengths(seg: Seg, shares: np.ndarray) -> np.ndarray:
-    t = _TABLE_T
-    p = _TABLE_W[2 if seg.quad is not None else 3] @ seg.controls()
-    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
-    out = np.interp(shares * s[-1], s, t)
-    out[shares <= 0.0] = 0.0
-    out[shares >= 1.0] = 1.0
-    return out
+    from aipparel.pattern.compiled import params_at_shares
+
+    weights = _TABLE_W[2 if seg.quad is not None else 3]
+    return params_at_shares(seg.controls(), np.ascontiguousarray(shares), _TABLE_T, weights)
 
 
 def crop_bezier(cp: np.ndarray, a: float, b: float) -> np.ndarray:
@@ -325,6 +362,10 @@ class Draft:
     def outline(self) -> np.ndarray:
         return np.vstack([s.points()[:-1] for s in self.segs])
 
+    def _bbox_points(self) -> np.ndarray:
+        """Every edge's :meth:`Seg.points` in one array (for bounding boxes)."""
+        return _stacked_points(self.segs)
+
     def signed_area(self) -> float:
         """Exact signed area of the loop (> 0 counter-clockwise)."""
         return 0.5 * sum(s.area_term() for s in self.segs)
@@ -404,11 +445,11 @@ class Draft:
         return pts[:, :1] * m[:, 0] + pts[:, 1:2] * m[:, 1] + self.translation
 
     def bbox2d(self) -> tuple[np.ndarray, np.ndarray]:
-        pts = np.vstack([s.points() for s in self.segs])
+        pts = self._bbox_points()
         return pts.min(axis=0), pts.max(axis=0)
 
     def bbox3d(self) -> tuple[np.ndarray, np.ndarray]:
-        pts = self.to_3d(np.vstack([s.points() for s in self.segs]))
+        pts = self.to_3d(self._bbox_points())
         return pts.min(axis=0), pts.max(axis=0)
 
     def length(self) -> float:
@@ -546,10 +587,10 @@ class Interface:
 
     def bbox(self) -> tuple[np.ndarray, np.ndarray]:
         # one placement per panel (each point is placed on its own, so the same)
-        by_draft: dict[int, tuple[Draft, list[np.ndarray]]] = {}
+        by_draft: dict[int, tuple[Draft, list[Seg]]] = {}
         for d, s in self.items:
-            by_draft.setdefault(id(d), (d, []))[1].append(s.points())
-        pts = np.vstack([d.to_3d(np.vstack(p)) for d, p in by_draft.values()])
+            by_draft.setdefault(id(d), (d, []))[1].append(s)
+        pts = np.vstack([d.to_3d(_stacked_points(segs)) for d, segs in by_draft.values()])
         return pts.min(axis=0), pts.max(axis=0)
 
     def substitute(self, i: int, segs: list[Seg], draft: Draft) -> None:
