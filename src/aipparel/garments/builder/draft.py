@@ -152,8 +152,8 @@ class Seg:
         """This edge's share of twice the loop's signed area
         (:func:`~aipparel.pattern.geometry.edge_area_term`)."""
         if self.arc is None and not self.is_curve:
-            s, e = self.start, self.end
-            return float(s[0] * e[1] - e[0] * s[1])
+            (sx, sy), (ex, ey) = self.start.tolist(), self.end.tolist()
+            return sx * ey - ex * sy
         key = ("area", *self.key())
         out = _MEASURES.get(key)
         if out is None:
@@ -389,6 +389,18 @@ class Draft:
             self.__dict__["_rot"] = cached
         return cached[1]
 
+    def _euler_degrees(self) -> tuple[float, float, float]:
+        """The rotation as a spec's intrinsic XYZ angles in degrees (zeros for no
+        rotation), kept while the rotation object stays."""
+        cached = self.__dict__.get("_euler")
+        if cached is None or cached[0] is not self.rotation:
+            angles = (0.0, 0.0, 0.0)
+            if self.rotation.as_quat().tolist() != [0.0, 0.0, 0.0, 1.0]:
+                angles = tuple(float(c) for c in _euler(self.rotation, degrees=True))
+            cached = (self.rotation, angles)
+            self.__dict__["_euler"] = cached
+        return cached[1]
+
     def autonorm(self) -> None:
         """GarmentCode's rule: the normal must not point towards the body axis
         (its dot product with the translation must not be negative)."""
@@ -440,7 +452,9 @@ class Draft:
 
     def to_3d(self, pts) -> np.ndarray:
         """Local 2D points placed in 3D (rotated, then translated)."""
-        pts = np.atleast_2d(np.asarray(pts, dtype=float))
+        pts = np.asarray(pts, dtype=float)
+        if pts.ndim == 1:
+            pts = pts[None]
         m = self._matrix()
         return pts[:, :1] * m[:, 0] + pts[:, 1:2] * m[:, 1] + self.translation
 
@@ -462,10 +476,12 @@ class Draft:
         self.segs[i : i + 1] = new
 
     def index(self, seg: Seg) -> int:
-        for i, s in enumerate(self.segs):
-            if s is seg:
-                return i
-        raise GarmentError(f"rejected: an edge of panel {self.name} was replaced before stitching")
+        try:  # Segs compare by identity (eq=False)
+            return self.segs.index(seg)
+        except ValueError:
+            raise GarmentError(
+                f"rejected: an edge of panel {self.name} was replaced before stitching"
+            ) from None
 
     def to_panel(self) -> Panel:
         """The Panel value (GarmentCode's assembly; see the module notes)."""
@@ -476,15 +492,12 @@ class Draft:
         vertices = [tuple(v) for v in starts.tolist()]
         n = len(self.segs)
         edges = [Edge(i, (i + 1) % n, s.curvature(), s.label) for i, s in enumerate(self.segs)]
-        rotation = (0.0, 0.0, 0.0)
-        if self.rotation.as_quat().tolist() != [0.0, 0.0, 0.0, 1.0]:
-            rotation = tuple(float(c) for c in _euler(self.rotation, degrees=True))
         return Panel(
             self.name,
             tuple(vertices),
             tuple(edges),
             tuple(translation.tolist()),
-            rotation,
+            self._euler_degrees(),
             self.label or panel_label(self.name),
         )
 
