@@ -93,7 +93,12 @@ class Arc:
 
     def point(self, t) -> np.ndarray:
         a = self.theta0 + self.sweep * np.asarray(t, dtype=float)
-        return self.center + self.radius * np.stack([np.cos(a), np.sin(a)], axis=-1)
+        if a.ndim != 1:
+            return self.center + self.radius * np.stack([np.cos(a), np.sin(a)], axis=-1)
+        unit = np.empty((len(a), 2))  # np.stack's result, without its overhead
+        unit[:, 0] = np.cos(a)
+        unit[:, 1] = np.sin(a)
+        return self.center + self.radius * unit
 
     @property
     def length(self) -> float:
@@ -209,6 +214,20 @@ def bezier_length(cp: np.ndarray) -> float:
 
     cp = np.ascontiguousarray(cp, dtype=float)
     return float(compiled.bezier_length(cp, compiled.GL16_T, compiled.GL16_W))
+
+
+#: np.linspace(0, 1, n + 1) by n (read-only)
+_STEPS: dict[int, np.ndarray] = {}
+
+
+def even_steps(n: int) -> np.ndarray:
+    """``np.linspace(0, 1, n + 1)``, made once per ``n`` (read-only: copy to change)."""
+    steps = _STEPS.get(n)
+    if steps is None:
+        steps = np.linspace(0.0, 1.0, n + 1)
+        steps.flags.writeable = False
+        _STEPS[n] = steps
+    return steps
 
 
 def _arc_segments(arc: Arc, tolerance: float) -> int:
@@ -336,7 +355,7 @@ def panel_outline(panel: Panel, tolerance: float = 0.05) -> np.ndarray:
             continue
         if isinstance(c, Circle):  # one arc geometry for both the count and the points
             arc = arc_geometry(s, e, c.radius, c.large_arc, c.right)
-            pts = arc.point(np.linspace(0.0, 1.0, _arc_segments(arc, tolerance) + 1)[:-1])
+            pts = arc.point(even_steps(_arc_segments(arc, tolerance))[:-1])
         else:
             pts = _bezier_outline(s, e, c, tolerance)
         pts[0] = s  # exactly the vertex, not cos/sin of it

@@ -37,7 +37,14 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from aipparel.garments.builder.errors import GarmentError
-from aipparel.pattern.geometry import Arc, abs_to_rel, arc_geometry, edge_area_term, edge_length
+from aipparel.pattern.geometry import (
+    Arc,
+    abs_to_rel,
+    arc_geometry,
+    edge_area_term,
+    edge_length,
+    even_steps,
+)
 from aipparel.pattern.names import panel_label
 from aipparel.pattern.placement import panel_universal_translation
 from aipparel.pattern.spec import Circle, Cubic, Edge, Panel, Quadratic, Stitch, StitchSide
@@ -117,7 +124,7 @@ class Seg:
         d = self.end - self.start
         normal = np.array([-d[1], d[0]])
         inner = [self.start + u * d + v * normal for u, v in self.rel_controls()]
-        return np.vstack([self.start, *inner, self.end])
+        return np.array([self.start, *inner, self.end])
 
     def at(self, t) -> np.ndarray:
         if self.is_curve and np.ndim(t) == 0:  # one point: the same sums on floats
@@ -176,9 +183,9 @@ class Seg:
         pts = _MEASURES.get(key)
         if pts is None:
             if self.arc is not None:
-                ts = np.linspace(0.0, 1.0, inner + 2)
+                ts = even_steps(inner + 1)
             else:
-                ts = param_at_lengths(self, np.linspace(0.0, 1.0, inner + 2))
+                ts = param_at_lengths(self, even_steps(inner + 1))
             pts = self.at(ts)
             pts[0], pts[-1] = self.start, self.end
             _remember(key, pts)
@@ -436,10 +443,11 @@ class Draft:
             s.end = np.array([-s.end[0], s.end[1]])
             s.reflect_features()
         self.translation = self.translation * np.array([-1.0, 1.0, 1.0])
-        euler = _euler(self.rotation, degrees=False)
-        euler[1] *= -1
-        euler[2] *= -1
-        self.rotation = Rotation.from_euler("XYZ", euler)
+        if self._euler_degrees() != (0.0, 0.0, 0.0):  # no rotation mirrors to none
+            euler = _euler(self.rotation, degrees=False)
+            euler[1] *= -1
+            euler[2] *= -1
+            self.rotation = Rotation.from_euler("XYZ", euler)
         self.autonorm()
         return self
 
