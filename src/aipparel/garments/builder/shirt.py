@@ -304,15 +304,17 @@ def start_half(
     # folds over itself is refused before the sleeve's and the hood's fitted
     # curves are made
     arm = armhole(body, d, front.get_width, back.get_width)
-    arm_cuts = (
-        _cut(front, arm.interfaces["in_front_shape"].segs, "shoulder_corner"),
-        _cut(back, arm.interfaces["in_back_shape"].segs, "shoulder_corner"),
-    )
     f_neck, b_neck = neckline_shapes(d)
-    neck_cuts = (_cut(front, f_neck, "collar_corner"), _cut(back, b_neck, "collar_corner"))
+    # the front first: a front that folds is refused before the back is cut
+    f_arm = _cut(front, arm.interfaces["in_front_shape"].segs, "shoulder_corner")
+    f_neck_cut = _cut(front, f_neck, "collar_corner")
     if check_folds:
-        _refuse_folded(front, back)
-    start.cuts = (arm, arm_cuts, neck_cuts)
+        _refuse_folded(front)
+    b_arm = _cut(back, arm.interfaces["in_back_shape"].segs, "shoulder_corner")
+    b_neck_cut = _cut(back, b_neck, "collar_corner")
+    if check_folds:
+        _refuse_folded(back)
+    start.cuts = (arm, (f_arm, b_arm), (f_neck_cut, b_neck_cut))
     return start
 
 
