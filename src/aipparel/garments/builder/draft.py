@@ -348,6 +348,13 @@ def arc_through(a, b, point) -> Seg:
     return Seg(a, b, (radius, mid_dist > radius, cross < 0))
 
 
+#: the rotation of an unrotated draft, one object for all (scipy's rotations are
+#: values: composing makes a new one), so that it is made and read only once
+_NO_ROTATION = Rotation.identity()
+_NO_ROTATION_MATRIX = _NO_ROTATION.as_matrix()
+_NO_ROTATION_MATRIX.flags.writeable = False
+
+
 def _euler(rotation: Rotation, degrees: bool) -> np.ndarray:
     """Intrinsic XYZ angles; at gimbal lock scipy sets the third to zero (as
     GarmentCode gets it), which is not worth a warning."""
@@ -364,7 +371,7 @@ class Draft:
     segs: list[Seg]
     translation: np.ndarray = field(default_factory=lambda: np.zeros(3))
     label: str | None = None
-    rotation: Rotation = field(default_factory=Rotation.identity)
+    rotation: Rotation = field(default_factory=lambda: _NO_ROTATION)
 
     def outline(self) -> np.ndarray:
         return np.vstack([s.points()[:-1] for s in self.segs])
@@ -390,6 +397,8 @@ class Draft:
 
     def _matrix(self) -> np.ndarray:
         """The rotation as a matrix, kept while the rotation object stays."""
+        if self.rotation is _NO_ROTATION:
+            return _NO_ROTATION_MATRIX
         cached = self.__dict__.get("_rot")
         if cached is None or cached[0] is not self.rotation:
             cached = (self.rotation, self.rotation.as_matrix())
@@ -399,6 +408,8 @@ class Draft:
     def _euler_degrees(self) -> tuple[float, float, float]:
         """The rotation as a spec's intrinsic XYZ angles in degrees (zeros for no
         rotation), kept while the rotation object stays."""
+        if self.rotation is _NO_ROTATION:
+            return (0.0, 0.0, 0.0)
         cached = self.__dict__.get("_euler")
         if cached is None or cached[0] is not self.rotation:
             angles = (0.0, 0.0, 0.0)
