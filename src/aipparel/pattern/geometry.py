@@ -179,14 +179,6 @@ def _bezier(cp: np.ndarray, t: np.ndarray) -> np.ndarray:
     return u**3 * cp[0] + 3 * u * u * t * cp[1] + 3 * u * t * t * cp[2] + t**3 * cp[3]
 
 
-def _bezier_derivative(cp: np.ndarray, t: np.ndarray) -> np.ndarray:
-    t = t[..., None]
-    u = 1.0 - t
-    if len(cp) == 3:
-        return 2 * u * (cp[1] - cp[0]) + 2 * t * (cp[2] - cp[1])
-    return 3 * u * u * (cp[1] - cp[0]) + 6 * u * t * (cp[2] - cp[1]) + 3 * t * t * (cp[3] - cp[2])
-
-
 def edge_length(start, end, curvature: Curvature | None) -> float:
     """Exact length: closed form for lines and arcs, adaptive quadrature for Beziers
     (:func:`bezier_length`)."""
@@ -210,10 +202,11 @@ def bezier_length(cp: np.ndarray) -> float:
     piece gets 16-point Gauss-Legendre, halved until the two halves agree with
     the whole to 1e-12 relative (30 levels at most). Compiled by numba
     (:mod:`aipparel.pattern.compiled`, loaded on the first curve measured)."""
-    from aipparel.pattern import compiled
+    from aipparel.pattern.compiled import GL16_T, GL16_W
+    from aipparel.pattern.compiled import bezier_length as compiled_length
 
     cp = np.ascontiguousarray(cp, dtype=float)
-    return float(compiled.bezier_length(cp, compiled.GL16_T, compiled.GL16_W))
+    return float(compiled_length(cp, GL16_T, GL16_W))
 
 
 #: np.linspace(0, 1, n + 1) by n (read-only)

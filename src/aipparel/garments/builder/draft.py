@@ -376,10 +376,6 @@ class Draft:
     def outline(self) -> np.ndarray:
         return np.vstack([s.points()[:-1] for s in self.segs])
 
-    def _bbox_points(self) -> np.ndarray:
-        """Every edge's :meth:`Seg.points` in one array (for bounding boxes)."""
-        return _stacked_points(self.segs)
-
     def signed_area(self) -> float:
         """Exact signed area of the loop (> 0 counter-clockwise)."""
         return 0.5 * sum(s.area_term() for s in self.segs)
@@ -478,11 +474,11 @@ class Draft:
         return pts[:, :1] * m[:, 0] + pts[:, 1:2] * m[:, 1] + self.translation
 
     def bbox2d(self) -> tuple[np.ndarray, np.ndarray]:
-        pts = self._bbox_points()
+        pts = _stacked_points(self.segs)
         return pts.min(axis=0), pts.max(axis=0)
 
     def bbox3d(self) -> tuple[np.ndarray, np.ndarray]:
-        pts = self.to_3d(self._bbox_points())
+        pts = self.to_3d(_stacked_points(self.segs))
         return pts.min(axis=0), pts.max(axis=0)
 
     def length(self) -> float:
