@@ -7,8 +7,8 @@ building, validating) after a warm-up of 5 garments: valgrind's cachegrind
 counts a run of ``--num`` patterns and a run of none, and the difference over
 ``--num`` is the cost of one pattern. A first run fills numba's cache for the
 CPU valgrind presents (a compile there would count as work). Needs
-``valgrind`` on the PATH; about 3 minutes for 60 patterns. The last line is
-one JSON object.
+``valgrind`` on the PATH (skipped without it); about 90 s for 60 patterns. The
+last line is one JSON object.
 
     python benchmarks/bench_instructions.py [--num 60] [--seed 0]
 """
@@ -66,9 +66,10 @@ def main() -> None:
     if args.num < 1:
         print(f"error: --num must be at least 1, got {args.num}", file=sys.stderr)
         sys.exit(2)
-    if shutil.which("valgrind") is None:
-        print("error: valgrind is not on the PATH (apt install valgrind)", file=sys.stderr)
-        sys.exit(2)
+    if shutil.which("valgrind") is None:  # skipped, so that `make bench` runs on
+        print("skipped: valgrind is not on the PATH (apt install valgrind)")
+        print(json.dumps({"skipped": "valgrind is not on the PATH"}))
+        return
     t = time.perf_counter()
     print("filling numba's cache for valgrind's CPU ...", flush=True)
     _count(0, args.seed)
