@@ -59,7 +59,7 @@ def _numpy_length(cp: np.ndarray) -> float:
 def test_bezier_length_matches_a_dense_quadrature():
     # curves that turn back are left out: their cusp needs the cut this
     # reference lacks (tests/test_geometry.py checks those against exact lengths)
-    for cp in _random_curves(60)[1::5] + _random_curves(60)[2::5]:
+    for cp in [cp for i, cp in enumerate(_random_curves(60)) if i % 5]:
         assert bezier_length(cp) == pytest.approx(_numpy_length(cp), rel=1e-11)
 
 

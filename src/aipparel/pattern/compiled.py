@@ -6,8 +6,9 @@ numpy's per-call overhead on arrays of four points costs far more than the
 arithmetic. The functions here do the same arithmetic as loops, compiled on
 first use (a few seconds, then loaded from numba's cache next to this file).
 :mod:`aipparel.pattern.geometry` imports this module only when it measures a
-curve, so that reading and writing patterns never loads numba; tests compare
-these functions with numpy versions of the same methods to 1e-12.
+curve, so that reading and writing patterns never loads numba.
+``tests/test_compiled.py`` checks the length against a dense quadrature (1e-11)
+and the parameters against the same table method in numpy (1e-12).
 """
 
 from __future__ import annotations
@@ -65,7 +66,7 @@ def _poly(c, n, t):
 def _speed_minima(cp, out):
     """The parameters in (0, 1) where |B'|^2 is stationary, increasing, into
     ``out``; returns how many. Coefficients below 1e-14 of the largest count as
-    zero (as in :func:`aipparel.pattern.geometry._speed_minima`); the roots of
+    zero; the roots of
     the slope polynomial (degree 3 at most) are bracketed between the roots of
     its derivative and bisected to the last bit."""
     deg = cp.shape[0] - 1
@@ -164,7 +165,6 @@ def bezier_length(cp, nodes, weights):
     stack_a, stack_b = np.empty(64), np.empty(64)
     stack_w, stack_d = np.empty(64), np.zeros(64, dtype=np.int64)
     for i in range(k + 1):
-        top = 0
         stack_a[0], stack_b[0] = cuts[i], cuts[i + 1]
         stack_w[0] = _gl(cp, cuts[i], cuts[i + 1], nodes, weights)
         stack_d[0] = 0
