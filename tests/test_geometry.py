@@ -396,7 +396,7 @@ def test_bbox_includes_curve_bulge():
 
 
 def _scipy_matrix(euler):
-    return Rotation.from_euler("XYZ", euler, degrees=True).as_matrix()
+    return Rotation.from_euler("xyz", euler, degrees=True).as_matrix()
 
 
 @pytest.mark.parametrize(
@@ -422,11 +422,14 @@ def test_rotation_matrix_matches_scipy_random():
     rng = np.random.default_rng(11)
     for euler in rng.uniform(-180, 180, size=(500, 3)):
         np.testing.assert_allclose(rotation_matrix(euler), _scipy_matrix(euler), atol=1e-14)
-    # intrinsic XYZ is Rx @ Ry @ Rz, not Rz @ Ry @ Rx, once two angles are non-zero
+    # the simulator's reading is Rz @ Ry @ Rx, not the builder's Rx @ Ry @ Rz, once
+    # two angles are non-zero
     euler = (30, 40, 0)
     rx, ry = _scipy_matrix((30, 0, 0)), _scipy_matrix((0, 40, 0))
-    np.testing.assert_allclose(rotation_matrix(euler), rx @ ry, atol=1e-15)
-    assert not np.allclose(rotation_matrix(euler), ry @ rx)
+    np.testing.assert_allclose(rotation_matrix(euler), ry @ rx, atol=1e-15)
+    assert not np.allclose(rotation_matrix(euler), rx @ ry)
+    intrinsic = Rotation.from_euler("XYZ", euler, degrees=True).as_matrix()
+    assert not np.allclose(rotation_matrix(euler), intrinsic)
 
 
 def test_to_world():
@@ -443,7 +446,7 @@ def test_to_world():
         euler, t = rng.uniform(-180, 180, 3), rng.normal(size=3) * 50
         pts = rng.normal(size=(4, 2)) * 30
         p = _panel(UNIT_SQUARE, translation=tuple(t), rotation=tuple(euler))
-        want = Rotation.from_euler("XYZ", euler, degrees=True).apply(np.c_[pts, np.zeros(4)]) + t
+        want = Rotation.from_euler("xyz", euler, degrees=True).apply(np.c_[pts, np.zeros(4)]) + t
         np.testing.assert_allclose(to_world(p, pts), want, atol=1e-10)
 
 
@@ -455,7 +458,7 @@ def test_euler_quaternion_roundtrip():
     for euler in eulers:
         q = euler_to_quaternion(euler)
         assert q[3] >= 0 and np.linalg.norm(q) == pytest.approx(1.0, abs=1e-15)
-        scipy_q = Rotation.from_euler("XYZ", euler, degrees=True).as_quat()
+        scipy_q = Rotation.from_euler("xyz", euler, degrees=True).as_quat()
         assert min(np.linalg.norm(q - scipy_q), np.linalg.norm(q + scipy_q)) < 1e-14
         np.testing.assert_allclose(quaternion_to_euler(q), euler, atol=1e-9)
         # any sign and norm

@@ -342,8 +342,15 @@ def evaluate(
         help="predictions: a folder of specification files (matched by file stem) or a JSON Lines file (matched by id)",
     ),
     gt: Path = typer.Option(..., "--gt", help="ground truth, in either form"),
-    match: str = typer.Option(
-        "name", "--match", help="panel matching: name (default), position or hungarian"
+    match: str | None = typer.Option(
+        None,
+        "--match",
+        help="panel matching of the project protocol: name (default), position or hungarian",
+    ),
+    protocol: str = typer.Option(
+        "project",
+        "--protocol",
+        help="project (default: our metrics under --match) or paper (what the authors' evaluator computes, comparable with the paper's tables)",
     ),
     as_json: bool = typer.Option(False, "--json", help="print the report as one JSON object"),
     out: Path | None = typer.Option(None, "--out", help="also write the JSON report to this file"),
@@ -352,14 +359,23 @@ def evaluate(
     (#Panel/#Edge Acc, Panel/Rot/Transl L2, #Stitch Acc, validity)."""
     from aipparel.evaluate.io import evaluate_sources, format_table, write_report
     from aipparel.evaluate.matching import POLICIES
+    from aipparel.evaluate.metrics import PROTOCOLS
 
-    if match not in POLICIES:
+    if protocol not in PROTOCOLS:
+        _fail(f"--protocol: unknown metric protocol {protocol!r} (use {', '.join(PROTOCOLS)})")
+    if protocol == "paper" and match is not None:
+        _fail(
+            "--match: the paper protocol has its own matching (by name for #Edge and "
+            "#Stitch, by position for the rest); leave --match out"
+        )
+    match = match or ("paper" if protocol == "paper" else "name")
+    if protocol == "project" and match not in POLICIES:
         _fail(f"--match: unknown panel matching {match!r} (use {', '.join(POLICIES)})")
     if out is not None and out.suffix.lower() != ".json":
         _fail(f"{out}: the report is JSON; give a .json file")
     try:
         with _ProgressBar("evaluating") as bar:
-            report = evaluate_sources(pred, gt, match, progress=bar)
+            report = evaluate_sources(pred, gt, match, progress=bar, protocol=protocol)
     except SpecError as err:
         _fail(str(err))
     if out is not None:

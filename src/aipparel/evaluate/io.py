@@ -113,15 +113,24 @@ def read_source(path: str | os.PathLike, *, strict: bool) -> dict[str, Record]:
 
 
 def evaluate_sources(
-    pred: str | os.PathLike, gt: str | os.PathLike, match: str = "name", progress=None
+    pred: str | os.PathLike,
+    gt: str | os.PathLike,
+    match: str = "name",
+    progress=None,
+    *,
+    protocol: str = "project",
 ) -> dict:
     """The report of predictions against ground truth (see :func:`read_source`).
 
     ``progress`` (optional) gets ``start(total)`` and one ``advance()`` per sample.
+    ``protocol``: ``"project"`` (under ``match``) or ``"paper"`` (the authors'
+    evaluator, :mod:`aipparel.evaluate.paper`; ``match`` is then ``"paper"``).
     Every ground-truth id is a sample; one without a prediction is scored as a
     ``missing`` failure, an unreadable prediction as ``undecodable``. Predictions
     with ids not in the ground truth are counted (``extra_predictions``).
     """
+    if protocol == "paper":
+        match = "paper"
     truth = read_source(gt, strict=True)
     if not truth:
         raise SpecError("", "no ground-truth patterns", str(gt))
@@ -140,14 +149,27 @@ def evaluate_sources(
         )
         if p is None:
             samples.append(
-                failure(g.pattern, "missing", "no prediction with this id", match, **meta)
+                failure(
+                    g.pattern,
+                    "missing",
+                    "no prediction with this id",
+                    match,
+                    protocol=protocol,
+                    **meta,
+                )
             )
         elif p.pattern is None:
-            samples.append(failure(g.pattern, "undecodable", p.error or "", match, **meta))
+            samples.append(
+                failure(g.pattern, "undecodable", p.error or "", match, protocol=protocol, **meta)
+            )
         else:
             valid = pattern_is_valid(p.pattern)
-            samples.append(compare(p.pattern, g.pattern, match, valid=valid, **meta))
-    out = report(samples, match, extra_predictions=sorted(set(preds) - set(truth)))
+            samples.append(
+                compare(p.pattern, g.pattern, match, protocol=protocol, valid=valid, **meta)
+            )
+    out = report(
+        samples, match, protocol=protocol, extra_predictions=sorted(set(preds) - set(truth))
+    )
     return {"pred": str(pred), "gt": str(gt), **out}
 
 
@@ -171,6 +193,7 @@ _ROWS = (  # key, label, kind
     ("accuracy", "Accuracy (#Panel x #Edge)", "%"),
     ("panel_acc", "#Panel Acc", "%"),
     ("edge_acc", "#Edge Acc", "%"),
+    ("edge_in_correct_acc", "#Edge Acc by position", "%"),
     ("panel_l2", "Panel L2 (cm)", "cm"),
     ("rot_l2", "Rot L2", "q"),
     ("transl_l2", "Transl L2 (cm)", "cm"),
@@ -196,7 +219,9 @@ def format_table(report_: dict) -> str:
     samples behind each, and one line per task / garment type."""
     n = report_["samples"]
     fails = report_["failures"]
+    protocol = report_.get("protocol", "project")
     lines = [
+        f"protocol: {protocol} ({report_.get('protocol_description', '')})",
         f"{n} samples, panel matching: {report_['match']} ({report_['match_description']})",
         "failures: "
         + ", ".join(f"{k} {v}" for k, v in fails.items())
@@ -232,5 +257,8 @@ def format_table(report_: dict) -> str:
                 f"{_fmt(gm['transl_l2'], 'cm'):>9}{_fmt(gm['stitch_acc'], '%'):>8}"
             )
     lines.append("")
-    lines.append(f"accuracies in %, L2 in cm (rotation: quaternion); matching: {report_['match']}")
+    lines.append(
+        f"accuracies in %, L2 in cm (rotation: quaternion); protocol: {protocol}; "
+        f"matching: {report_['match']}"
+    )
     return "\n".join(lines)

@@ -7,8 +7,9 @@ most one pair per panel on either side, in the ground truth's panel order:
   writes GarmentCode's panel names, as AIpparel does.
 - ``position``: the i-th predicted panel with the i-th ground-truth panel, both in
   their pattern's panel order (``panel_order``, then any unlisted panels by
-  placement). This is what the original code did; it is only as good as the
-  order the model writes panels in.
+  placement). It is only as good as the order the model writes panels in. The
+  original code used it for Panel/Rot/Transl L2 only, and names for #Edge and
+  #Stitch Acc; :mod:`aipparel.evaluate.paper` reproduces that mix.
 - ``hungarian``: the assignment of least total cost
   (:func:`scipy.optimize.linear_sum_assignment`), for predictions whose names are
   wrong or missing. The cost of pairing two panels, in cm, is

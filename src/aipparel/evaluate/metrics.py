@@ -25,13 +25,26 @@ Per pair, after matching panels under a policy (:mod:`aipparel.evaluate.matching
 
   A pair with no matched panel (or no comparable one, for Panel L2) has no L2
   value; a ground truth with no stitches has no #Stitch Acc.
+- **edge_in_correct_acc**: only when the panel counts are equal, the share of
+  *position* pairs (the i-th panel of each pattern in panel order) with equal
+  edge counts, whatever the matching policy: the original's figure, kept so the
+  two can be compared.
 - **validity**: the prediction passes :func:`aipparel.pattern.validate.validate`
   with no error.
 
+Two protocols. ``project`` (the default) is the above, under a matching policy.
+``paper`` computes what the authors' evaluator computes
+(:mod:`aipparel.evaluate.paper`: #Edge and #Stitch Acc by name, the L2 figures by
+position, a different point set and averaging); its samples have ``match ==
+"paper"``, no stitch precision or F1, and no #Edge Acc for an empty or failed
+prediction (the original's -1). Every report names its protocol.
+
 Over a data set (:func:`summarize`), as the paper reports them: #Panel Acc,
 #Edge Acc and validity are means over *all* samples, a missing, undecodable or
-empty prediction counting 0; the L2 metrics and the stitch metrics are means over
-the samples where they are defined, each reported with that count.
+empty prediction counting 0 (under the paper protocol #Edge Acc is a mean over
+the samples where it is defined, as the authors' script takes it); the L2
+metrics, edge_in_correct_acc and the stitch metrics are means over the samples
+where they are defined, each reported with that count.
 **Accuracy** = #Panel Acc x #Edge Acc, the product of the two data-set means
 (the paper's "85.2 x 82.7"). Accuracies are fractions in [0, 1]; L2 values cm
 (rotation: unitless). The NeuralTailor/SewFormer names are given as aliases
@@ -46,6 +59,7 @@ from dataclasses import asdict, dataclass
 
 from aipparel.evaluate.features import PanelFeatures, pattern_features, point_distance
 from aipparel.evaluate.matching import POLICIES, match_panels
+from aipparel.evaluate.paper import paper_figures
 from aipparel.pattern.placement import quaternion_distance
 from aipparel.pattern.spec import Pattern, Stitch
 from aipparel.pattern.validate import pattern_is_valid
@@ -62,12 +76,25 @@ ALIASES = {
 #: what each policy means, for the report
 POLICY_DESCRIPTIONS = {
     "name": "panels matched by name",
-    "position": "i-th predicted panel with i-th ground-truth panel in panel order (the original code)",
+    "position": "i-th predicted panel with i-th ground-truth panel in panel order",
     "hungarian": "optimal assignment on shape + placement + edge-count cost (names ignored)",
+    "paper": "as the authors' evaluator: #Edge and #Stitch Acc by name, Panel/Rot/Transl L2 "
+    "and edge_in_correct_acc by position in panel_order",
+}
+
+PROTOCOLS = ("project", "paper")
+
+#: what each protocol is, for the report
+PROTOCOL_DESCRIPTIONS = {
+    "project": "the project's metrics (2E+1 outline points, pairs with equal edge counts, "
+    "stitch recall through the panel matching)",
+    "paper": "what the authors' public evaluator computes (AIpparel-Code 8ae652d; "
+    "reproduced on its 40 reference cases), comparable with the paper's tables",
 }
 
 #: metrics averaged over the samples where they are defined
 DEFINED_WHERE = (
+    "edge_in_correct_acc",
     "panel_l2",
     "rot_l2",
     "transl_l2",
@@ -87,11 +114,13 @@ class SampleMetrics:
     status: str = "ok"  # ok | empty | undecodable | missing
     reason: str | None = None
     match: str = "name"
+    protocol: str = "project"
     panels_pred: int = 0
     panels_gt: int = 0
     panels_matched: int = 0
     panel_count_correct: bool = False
-    edge_acc: float = 0.0
+    edge_acc: float | None = 0.0
+    edge_in_correct_acc: float | None = None
     panel_l2: float | None = None
     panel_l2_pairs: int = 0
     panel_l2_excluded: int = 0
@@ -111,9 +140,25 @@ class SampleMetrics:
         return asdict(self)
 
 
-def _check_policy(match: str) -> None:
-    if match not in POLICIES:
+def _check_policy(match: str, protocol: str = "project") -> None:
+    if protocol not in PROTOCOLS:
+        raise ValueError(f"unknown metric protocol {protocol!r} (use {', '.join(PROTOCOLS)})")
+    if protocol == "paper":
+        if match != "paper":
+            raise ValueError("the paper protocol has its own matching (match='paper')")
+    elif match not in POLICIES:
         raise ValueError(f"unknown panel matching {match!r} (use {', '.join(POLICIES)})")
+
+
+def _position_edge_acc(pred: Pattern, gt: Pattern) -> float | None:
+    """Share of position pairs with equal edge counts; None unless the counts agree."""
+    a, b = pred.ordered_panel_names(), gt.ordered_panel_names()
+    if not a or len(a) != len(b):
+        return None
+    same = sum(
+        len(pred.panels[p].edges) == len(gt.panels[g].edges) for p, g in zip(a, b, strict=True)
+    )
+    return same / len(a)
 
 
 def _stitch_key(stitch: Stitch) -> tuple:
@@ -147,22 +192,27 @@ def compare(
     gt: Pattern,
     match: str = "name",
     *,
+    protocol: str = "project",
     valid: bool | None = None,
     features: tuple[dict[str, PanelFeatures], dict[str, PanelFeatures]] | None = None,
     id: str | None = None,
     task: str | None = None,
     garment_type: str | None = None,
 ) -> SampleMetrics:
-    """All metrics of one pair.
+    """All metrics of one pair, under ``protocol`` (``"paper"`` takes ``match="paper"``).
 
     Neither the prediction's validity nor the panels' features depend on the
     policy: to score a pair under several policies, pass ``valid`` and
     ``features`` (``(pattern_features(pred), pattern_features(gt))``) once
     computed; otherwise they are computed here.
     """
-    _check_policy(match)
+    if protocol == "paper" and match == "name":
+        match = "paper"
+    _check_policy(match, protocol)
     if valid is None:
         valid = pattern_is_valid(pred)
+    if protocol == "paper":
+        return _compare_paper(pred, gt, valid, id=id, task=task, garment_type=garment_type)
     n_pred, n_gt = len(pred.panels), len(gt.panels)
     if features is None:
         pf = pattern_features(pred)
@@ -180,6 +230,7 @@ def compare(
         panels_matched=len(pairs),
         panel_count_correct=n_pred == n_gt,
         edge_acc=len(same_edges) / n_pred if n_pred else 0.0,
+        edge_in_correct_acc=_position_edge_acc(pred, gt),
         valid=valid,
         task=task,
         garment_type=garment_type,
@@ -211,19 +262,45 @@ def compare(
     )
 
 
+def _compare_paper(pred: Pattern, gt: Pattern, valid: bool, **meta) -> SampleMetrics:
+    f = paper_figures(pred, gt)
+    return SampleMetrics(
+        **meta,
+        status="ok" if pred.panels else "empty",
+        match="paper",
+        protocol="paper",
+        panels_pred=len(pred.panels),
+        panels_gt=len(gt.panels),
+        panel_count_correct=f.panel_acc == 1.0,
+        edge_acc=f.edge_acc,
+        edge_in_correct_acc=f.edge_in_correct_acc,
+        panel_l2=f.panel_l2,
+        rot_l2=f.rot_l2,
+        transl_l2=f.transl_l2,
+        stitches_gt=len(gt.stitches),
+        stitches_pred=len(pred.stitches),
+        stitch_acc=f.stitch_acc,
+        valid=valid,
+    )
+
+
 def failure(
     gt: Pattern,
     status: str,
     reason: str,
     match: str = "name",
     *,
+    protocol: str = "project",
     id: str | None = None,
     task: str | None = None,
     garment_type: str | None = None,
 ) -> SampleMetrics:
     """The metrics of a sample without a usable prediction (``missing`` or
-    ``undecodable``): every accuracy 0, every other metric undefined."""
-    _check_policy(match)
+    ``undecodable``): every accuracy 0, every other metric undefined (under the
+    paper protocol #Edge Acc is undefined too, the original's -1)."""
+    if protocol == "paper" and match == "name":
+        match = "paper"
+    _check_policy(match, protocol)
     if status not in ("missing", "undecodable"):
         raise ValueError(f"a failure is 'missing' or 'undecodable', not {status!r}")
     return SampleMetrics(
@@ -231,6 +308,8 @@ def failure(
         status=status,
         reason=reason,
         match=match,
+        protocol=protocol,
+        edge_acc=None if protocol == "paper" else 0.0,
         panels_gt=len(gt.panels),
         stitches_gt=len({_stitch_key(s) for s in gt.stitches}),
         task=task,
@@ -245,16 +324,17 @@ def summarize(samples: Sequence[SampleMetrics]) -> dict:
     """One group's figures: ``metrics`` (with aliases), ``counts`` (the number of
     samples behind each mean) and ``failures`` by status."""
     n = len(samples)
+    edge = [s.edge_acc for s in samples if s.edge_acc is not None]
     metrics: dict[str, float | None] = {
         "panel_acc": _mean([float(s.panel_count_correct) for s in samples]),
-        "edge_acc": _mean([s.edge_acc for s in samples]),
+        "edge_acc": _mean(edge),
     }
     metrics["accuracy"] = (
         metrics["panel_acc"] * metrics["edge_acc"]  # type: ignore[operator]
-        if n
+        if n and metrics["edge_acc"] is not None
         else None
     )
-    counts = {"samples": n}
+    counts = {"samples": n, "edge_acc": len(edge)}
     for key in DEFINED_WHERE:
         values = [v for s in samples if (v := getattr(s, key)) is not None]
         metrics[key] = _mean(values)
@@ -285,14 +365,22 @@ def report(
     samples: Iterable[SampleMetrics],
     match: str,
     *,
+    protocol: str = "project",
     extra_predictions: Sequence[str] = (),
     per_sample: bool = True,
 ) -> dict:
-    """The data-set report: the policy, the overall summary, breakdowns by task
-    and garment type (when given), and the per-sample metrics."""
-    _check_policy(match)
+    """The data-set report: the protocol and policy, the overall summary,
+    breakdowns by task and garment type (when given), and the per-sample metrics."""
+    if protocol == "paper" and match == "name":
+        match = "paper"
+    _check_policy(match, protocol)
     samples = list(samples)
+    mixed = {s.protocol for s in samples} - {protocol}
+    if mixed:
+        raise ValueError(f"samples scored under {sorted(mixed)} in a {protocol!r} report")
     out: dict = {
+        "protocol": protocol,
+        "protocol_description": PROTOCOL_DESCRIPTIONS[protocol],
         "match": match,
         "match_description": POLICY_DESCRIPTIONS[match],
         "samples": len(samples),
@@ -310,7 +398,16 @@ def report(
 
 
 def evaluate_patterns(
-    pairs: Iterable[tuple[Pattern, Pattern]], match: str = "name", **kwargs
+    pairs: Iterable[tuple[Pattern, Pattern]],
+    match: str = "name",
+    *,
+    protocol: str = "project",
+    **kwargs,
 ) -> dict:
     """Shortcut: the report of (predicted, ground-truth) pattern pairs."""
-    return report([compare(p, g, match) for p, g in pairs], match, **kwargs)
+    return report(
+        [compare(p, g, match, protocol=protocol) for p, g in pairs],
+        match,
+        protocol=protocol,
+        **kwargs,
+    )

@@ -1,32 +1,40 @@
 """3D placement of panels: Euler rotations, quaternions, the universal translation.
 
-Euler convention (the one the project uses everywhere): ``rotation`` is
-``[rx, ry, rz]`` in degrees, scipy's *intrinsic* ``"XYZ"`` sequence, i.e. the
-matrix ``R = Rx(rx) @ Ry(ry) @ Rz(rz)``. That is what GarmentCode writes. Its
-simulator reads the same numbers as ``Rz @ Ry @ Rx`` (extrinsic ``"xyz"``); the
-two agree whenever at most one angle is non-zero, which is every panel
-GarmentCode produces. A panel-local 2D point ``(x, y)`` lands at
-``R @ (x, y, 0) + translation``.
+Euler convention (the one every reader of a specification in this project
+uses): ``rotation`` is ``[rx, ry, rz]`` in degrees, read as the matrix
+``R = Rz(rz) @ Ry(ry) @ Rx(rx)``, scipy's *extrinsic* ``"xyz"`` sequence. That is
+how GarmentCode's simulator (the box mesh of ``pygarment.meshgen``, the thing
+that is draped) and the original AIpparel code read the angles. GarmentCode's
+*builder* writes them with scipy's intrinsic ``"XYZ"`` (``Rx @ Ry @ Rz``); the
+two readings agree for a rotation about one axis only. GarmentCode does write
+two-axis rotations (709 of the 1,500 reference patterns' panels; the collar
+backs at ``[90, +-45, 0]`` land up to 29 cm apart under the two readings), and
+we follow the simulator: a panel sits where it is draped. Our own builder
+(:mod:`aipparel.garments.builder`) keeps writing GarmentCode's values.
+
+A panel-local 2D point ``(x, y)`` lands at ``R @ (x, y, 0) + translation``.
 
 Quaternions are scipy's scalar-last ``(x, y, z, w)``, sign fixed so that
-``w >= 0``.
+``w >= 0`` (:func:`canonical_quaternion`); q and -q are one rotation, and every
+distance here (:func:`quaternion_distance`) takes the smaller over the sign.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from aipparel.pattern.spec import Panel
 
-EULER_SEQUENCE = "XYZ"  # scipy intrinsic; R = Rx @ Ry @ Rz
+EULER_SEQUENCE = "xyz"  # scipy extrinsic; R = Rz @ Ry @ Rx (GarmentCode's simulator)
 
 
 def rotation_matrix(euler_degrees) -> np.ndarray:
-    """3x3 rotation matrix of ``[rx, ry, rz]`` degrees: ``Rx @ Ry @ Rz`` (scipy's
-    intrinsic "XYZ"; written out because scipy's constructor costs 50x more)."""
+    """3x3 rotation matrix of ``[rx, ry, rz]`` degrees: ``Rz @ Ry @ Rx`` (scipy's
+    extrinsic "xyz"; written out because scipy's constructor costs 50x more)."""
     rx, ry, rz = (math.radians(float(a)) for a in euler_degrees)
     cx, sx, cy, sy, cz, sz = (
         math.cos(rx),
@@ -38,9 +46,9 @@ def rotation_matrix(euler_degrees) -> np.ndarray:
     )
     return np.array(
         [
-            [cy * cz, -cy * sz, sy],
-            [sx * sy * cz + cx * sz, -sx * sy * sz + cx * cz, -sx * cy],
-            [-cx * sy * cz + sx * sz, cx * sy * sz + sx * cz, cx * cy],
+            [cy * cz, sx * sy * cz - cx * sz, cx * sy * cz + sx * sz],
+            [cy * sz, sx * sy * sz + cx * cz, cx * sy * sz - sx * cz],
+            [-sy, sx * cy, cx * cy],
         ]
     )
 
@@ -54,7 +62,8 @@ def euler_to_quaternion(euler_degrees) -> np.ndarray:
 
 
 def quaternion_to_euler(quaternion) -> np.ndarray:
-    """Quaternion (x, y, z, w), any norm > 0 -> ``[rx, ry, rz]`` degrees (intrinsic XYZ).
+    """Quaternion (x, y, z, w), any norm > 0 -> ``[rx, ry, rz]`` degrees, read back
+    as ``Rz @ Ry @ Rx`` (:func:`rotation_matrix`) to the same matrix.
 
     A rotation about one axis comes back as that one angle in (-180, 180] (scipy
     would write a half turn about y as (180, 0, 180)); others as scipy's triple.
@@ -152,3 +161,27 @@ def translation_from_universal(vertices, rotation, universal) -> np.ndarray:
 
 def panel_universal_translation(panel: Panel) -> np.ndarray:
     return universal_translation(panel.vertices, panel.rotation, panel.translation)
+
+
+def garmentcode_panel_order(panels: Mapping[str, Panel], tolerance: float = 10.0) -> list[str]:
+    """GarmentCode's panel order: panels sorted by their universal translation
+    (top-middle point in 3D), left to right; runs of panels within ``tolerance``
+    cm of the run's first one in x are sorted bottom to top, and likewise in y,
+    back to front (ties by name)."""
+    where = {name: panel_universal_translation(p) for name, p in panels.items()}
+
+    def order(names: list[str], dim: int) -> list[str]:
+        names = sorted(names, key=lambda n: (float(where[n][dim]), n))
+        if dim == 2 or len(names) < 2:
+            return names
+        out: list[str] = []
+        run = [names[0]]
+        for name in names[1:]:
+            if where[name][dim] - where[run[0]][dim] >= tolerance:
+                out += order(run, dim + 1)
+                run = [name]
+            else:
+                run.append(name)
+        return out + order(run, dim + 1)
+
+    return order(list(panels), 0)

@@ -19,7 +19,7 @@ and connected to it (:func:`draft.connect`, which splits edges where the two
 sides are cut differently); the bottom is placed 5 cm below the piece above it
 and connected the same way. The top edges of the topmost lower piece (band, or
 bottom without band) get the label ``lower_interface``; bottom panels are
-labelled ``leg``. ``panel_order`` is GarmentCode's (:func:`draft.panel_order`).
+labelled ``leg``. ``panel_order`` is GarmentCode's (:func:`aipparel.pattern.placement.garmentcode_panel_order`).
 
 Anything else raises :class:`GarmentError` with a one-line named reason:
 ``not implemented: ...`` for what is not built yet, ``rejected: ...`` for
@@ -40,13 +40,13 @@ from aipparel.garments.builder.draft import (
     Part,
     as_interface,
     connect,
-    panel_order,
     place_by_interface,
     resolve,
 )
 from aipparel.garments.builder.errors import GarmentError
 from aipparel.garments.builder.waistband import build_band
 from aipparel.garments.design import DesignError, DesignSpace
+from aipparel.pattern.placement import garmentcode_panel_order
 from aipparel.pattern.spec import Pattern
 from aipparel.pattern.validate import validate
 
@@ -240,7 +240,7 @@ def build_values(d: Mapping, body: Mapping | str | os.PathLike | None = None) ->
         raise GarmentError("rejected: two panels with the same name")
     stitches = [st for p in parts for st in p.stitches] + seams
     resolved = tuple(resolve(st) for st in stitches)
-    pattern = Pattern(panels, resolved, tuple(panel_order(panels)))
+    pattern = Pattern(panels, resolved, tuple(garmentcode_panel_order(panels)))
     # GarmentCode's sampler drops designs with a self-intersecting panel
     for finding in validate(pattern, warnings=False, locate=False):
         if finding.severity == "error":

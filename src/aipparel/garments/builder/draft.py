@@ -46,7 +46,6 @@ from aipparel.pattern.geometry import (
     even_steps,
 )
 from aipparel.pattern.names import panel_label
-from aipparel.pattern.placement import panel_universal_translation
 from aipparel.pattern.spec import Circle, Cubic, Edge, Panel, Quadratic, Stitch, StitchSide
 
 
@@ -918,27 +917,3 @@ def subdivide_len(seg: Seg, fractions) -> list[Seg]:
         pts = [seg.start] + [seg.start + t * d for t in bounds[1:-1]] + [seg.end]
         pieces = [line(pts[k], pts[k + 1]) for k in range(len(fractions))]
     return pieces
-
-
-def panel_order(panels: dict[str, Panel], tolerance: float = 10.0) -> list[str]:
-    """GarmentCode's panel order: panels sorted by their universal translation
-    (top-middle point in 3D), left to right; runs of panels within ``tolerance``
-    cm of the run's first one in x are sorted bottom to top, and likewise in y,
-    back to front (ties by name)."""
-    where = {name: panel_universal_translation(p) for name, p in panels.items()}
-
-    def order(names: list[str], dim: int) -> list[str]:
-        names = sorted(names, key=lambda n: (float(where[n][dim]), n))
-        if dim == 2 or len(names) < 2:
-            return names
-        out: list[str] = []
-        run = [names[0]]
-        for name in names[1:]:
-            if where[name][dim] - where[run[0]][dim] >= tolerance:
-                out += order(run, dim + 1)
-                run = [name]
-            else:
-                run.append(name)
-        return out + order(run, dim + 1)
-
-    return order(list(panels), 0)
