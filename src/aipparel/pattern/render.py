@@ -251,9 +251,14 @@ def build_scene(
     if names:
         for name in draw_order:
             panel = pattern.panels[name]
-            poly = shapely.Polygon(transforms[name](panel_outline(panel, tolerance=0.2))).buffer(0)
-            spot = shapely.ops.polylabel(poly, tolerance=0.5) if poly.area > 0 else poly.centroid
-            scene.labels.append(Label((spot.x, spot.y), name, 12.0))
+            outline = transforms[name](panel_outline(panel, tolerance=0.2))
+            poly = shapely.Polygon(outline).buffer(0)
+            if poly.area > 0:
+                spot = shapely.ops.polylabel(poly, tolerance=0.5)
+                at = (spot.x, spot.y)
+            else:  # seen edge-on (e.g. a collar back in the front view): a line
+                at = tuple(float(c) for c in np.mean(outline, axis=0))
+            scene.labels.append(Label(at, name, 12.0))
     return scene
 
 

@@ -216,13 +216,15 @@ class PatternTokenizer:
         return self.text.decode([int(i) for i in ids], skip_special_tokens=False)
 
     # ------------------------------------------------------------------ decode
-    def decode(self, ids, params=None):
-        """(pattern, problems) from ids and per-token parameters; never raises."""
+    def decode(self, ids, params=None, restore: bool = True):
+        """(pattern, problems) from ids and per-token parameters; never raises.
+        ``restore``: GarmentCode's panel order, seam labels and ``right_wrong``
+        flags where the panels determine them (:func:`aipparel.tokenizer.decode.decode`)."""
         from aipparel.tokenizer.decode import decode
 
-        return decode(self, ids, params)
+        return decode(self, ids, params, restore)
 
-    def decode_text(self, text: str, params=None):
+    def decode_text(self, text: str, params=None, restore: bool = True):
         """Decode token text such as the original model's ``Output Text``."""
         ids = self.text.encode(text, add_special_tokens=False)
-        return self.decode(ids, params)
+        return self.decode(ids, params, restore)

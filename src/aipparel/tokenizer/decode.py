@@ -37,8 +37,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from aipparel.pattern.geometry import abs_to_rel, arc_from_apex
-from aipparel.pattern.names import panel_label
-from aipparel.pattern.placement import quaternion_to_euler, translation_from_universal
+from aipparel.pattern.names import panel_label, restore_seams
+from aipparel.pattern.placement import (
+    garmentcode_panel_order,
+    quaternion_to_euler,
+    translation_from_universal,
+)
 from aipparel.pattern.spec import Circle, Cubic, Edge, Panel, Pattern, Quadratic, Stitch, StitchSide
 from aipparel.tokenizer import vocab as V
 
@@ -95,11 +99,29 @@ class _RawPanel:
     closed_at: int | None = None  # index in edges of the closing command
 
 
-def decode(tok, ids, params=None) -> Decoded:
+def decode(tok, ids, params=None, restore: bool = True) -> Decoded:
+    """The pattern and problems of a token stream; never raises.
+
+    ``restore`` (default): give the pattern what the tokens do not carry but its
+    panels determine -- GarmentCode's ``panel_order`` by placement
+    (:func:`~aipparel.pattern.placement.garmentcode_panel_order`), and the seam
+    edge labels and ``right_wrong`` flags its panel names and stitches imply
+    (:func:`~aipparel.pattern.names.restore_seams`). Without it, panels are in
+    token order and carry no edge labels or flags.
+    """
     try:
-        return _decode(tok, ids, params)
+        decoded = _decode(tok, ids, params)
     except Exception as err:  # the contract is "never raises": report, do not crash
         return Decoded(Pattern({}), [Problem("internal_error", f"{type(err).__name__}: {err}")])
+    if not restore:
+        return decoded
+    try:
+        pattern = restore_seams(decoded.pattern)
+        pattern = pattern.replace(panel_order=tuple(garmentcode_panel_order(pattern.panels)))
+        return Decoded(pattern, decoded.problems)
+    except Exception as err:  # keep the decoded pattern, say what was not restored
+        problem = Problem("internal_error", f"restoring seams: {type(err).__name__}: {err}")
+        return Decoded(decoded.pattern, [*decoded.problems, problem])
 
 
 def _finite_rows(params, n: int) -> np.ndarray:
