@@ -4,7 +4,8 @@ The predictions are a perturbed copy of the reference patterns: every vertex
 moved by Gaussian noise (0.5 cm per axis), every panel's translation by 1 cm per
 axis and its y rotation by 2 degrees, and the panel order shuffled (names kept,
 so ``name`` does its full work while ``position`` is misled). For each matching
-policy it times :func:`aipparel.evaluate.compare` over the 1,500 pairs (panel
+policy, and for the paper protocol (``paper``: the authors' evaluator, panels by
+position for the L2 figures), it times :func:`aipparel.evaluate.compare` over the 1,500 pairs (panel
 features, matching, all metrics; the predictions' validity, which no policy
 changes, is computed once and timed on its own, as is loading both sets from
 JSON). Prints pairs per second and the scores; the last line is one JSON object
@@ -66,15 +67,17 @@ def main() -> None:
     validate_s, valid = best(lambda: [pattern_is_valid(p) for p in preds], args.repeat)
 
     per_policy: dict[str, dict] = {}
-    for match in POLICIES:
+    for match in (*POLICIES, "paper"):
+        protocol = "paper" if match == "paper" else "project"
 
-        def run(match=match):
+        def run(match=match, protocol=protocol):
             return [
-                compare(p, g, match, valid=v) for p, g, v in zip(preds, gts, valid, strict=True)
+                compare(p, g, match, protocol=protocol, valid=v)
+                for p, g, v in zip(preds, gts, valid, strict=True)
             ]
 
         secs, samples = best(run, args.repeat)
-        m = report(samples, match, per_sample=False)["metrics"]
+        m = report(samples, match, protocol=protocol, per_sample=False)["metrics"]
         per_policy[match] = {
             "metrics_s": round(secs, 3),
             "pairs_per_s": round(n / secs, 1),
