@@ -195,3 +195,13 @@ def test_cli_bad_protocol_and_match(tmp_path):
     assert both.exit_code == 2 and "--match" in both.stderr
     ok = runner.invoke(app, [*base, "--protocol", "paper"])
     assert ok.exit_code == 0 and "protocol: paper" in ok.output
+
+
+def test_q_and_minus_q_are_one_rotation_in_both_protocols():
+    """A full turn about x is no turn: its quaternion comes out as -identity."""
+    name = listed_panels(SKIRT)[0]
+    panel = SKIRT.panels[name]
+    rx, ry, rz = panel.rotation
+    turned = SKIRT.replace(panels={**SKIRT.panels, name: replace(panel, rotation=(rx + 360.0, ry, rz))})  # fmt: skip
+    assert paper_figures(turned, SKIRT).rot_l2 == pytest.approx(0.0, abs=1e-12)
+    assert compare(turned, SKIRT, "name").rot_l2 == pytest.approx(0.0, abs=1e-12)
