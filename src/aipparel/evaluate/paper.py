@@ -145,7 +145,12 @@ def _padded_distance(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def _simulator_matrix(euler) -> np.ndarray:
-    """``Rz @ Ry @ Rx`` of degrees, multiplied in that order."""
+    """``Rz @ Ry @ Rx`` of degrees, multiplied in that order as the original does.
+
+    Not :func:`aipparel.pattern.placement.rotation_matrix` (the same rotation in
+    closed form, different last bits on 186 of the 15,391 reference panels): the
+    universal translation below takes the *exact* first maximum of four heights,
+    and an exact tie must break as the original's does."""
     x, y, z = (float(np.deg2rad(float(a))) for a in euler)
     rx = np.array([[1, 0, 0], [0, math.cos(x), -math.sin(x)], [0, math.sin(x), math.cos(x)]])
     ry = np.array([[math.cos(y), 0, math.sin(y)], [0, 1, 0], [-math.sin(y), 0, math.cos(y)]])
