@@ -52,9 +52,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from aipparel.pattern.placement import garmentcode_panel_order
+from aipparel.pattern.placement import euler_to_quaternion, garmentcode_panel_order
 from aipparel.pattern.spec import Circle, Cubic, Panel, Pattern, Quadratic
 
 #: the figures, in the order the authors' evaluator returns them
@@ -169,12 +168,6 @@ def _universal_translation(panel: Panel) -> np.ndarray:
     return placed[int(placed[:, 1].argmax())]
 
 
-def _quaternion(panel: Panel) -> np.ndarray:
-    return Rotation.from_euler(
-        "xyz", np.asarray(panel.rotation, dtype=float), degrees=True
-    ).as_quat()
-
-
 # --------------------------------------------------------------------------- per sample
 
 
@@ -212,7 +205,7 @@ def paper_figures(pred: Pattern, gt: Pattern) -> PaperFigures:
         in_correct += len(p.edges) == len(g.edges)
         shape += _padded_distance(_edge_rows(p), _edge_rows(g)) if p.edges else math.nan
         transl += float(np.linalg.norm(_universal_translation(p) - _universal_translation(g)))
-        qp, qg = _quaternion(p), _quaternion(g)
+        qp, qg = euler_to_quaternion(p.rotation), euler_to_quaternion(g.rotation)
         rot += min(float(np.linalg.norm(qp - qg)), float(np.linalg.norm(qp + qg)))
     n = len(pred_names)
     return PaperFigures(
@@ -224,15 +217,3 @@ def paper_figures(pred: Pattern, gt: Pattern) -> PaperFigures:
         rot_l2=rot / n,
         stitch_acc=_stitch_acc(pred, gt),
     )
-
-
-def summarize_figures(samples: list[PaperFigures]) -> tuple[dict, dict]:
-    """(means, counts) over a split: #Panel Acc over all samples, every other
-    figure over the samples where it is defined (the training script's rule)."""
-    means: dict[str, float | None] = {}
-    counts: dict[str, int] = {}
-    for key in FIGURES:
-        values = [v for s in samples if (v := getattr(s, key)) is not None]
-        means[key] = sum(values) / len(values) if values else None
-        counts[key] = len(values)
-    return means, counts
