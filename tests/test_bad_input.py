@@ -899,3 +899,246 @@ def test_load_pattern_from_file_names_the_file(tmp_path):
     assert info.value.source == str(spec)
     assert info.value.path == case.path
     assert str(info.value).startswith(f"{spec}: {case.path}: ")
+
+
+# --------------------------------------------------------------------------- data build: records and bodies
+#
+# ``aipparel data build --designs FILE``: a record whose specification is not a valid
+# pattern, or whose design and specification disagree, is refused with exit 1 and one
+# line naming the file and line; a corrupt ``--body`` file with exit 2, naming the file
+# and the field. Either way nothing is written (an earlier build is left as it was).
+
+
+def _design(**meta: Any) -> dict:
+    from aipparel.garments import DesignSpace
+
+    d = DesignSpace.default().defaults()
+    d["meta"].update(meta)
+    return d
+
+
+def _skirt(length: float = 0.4) -> dict:
+    d = _design(bottom="PencilSkirt")
+    d["pencil-skirt"]["length"] = length
+    return d
+
+
+def _shorts() -> dict:
+    d = _design(bottom="Pants")
+    d["pants"]["length"] = 0.3
+    return d
+
+
+def _dress() -> dict:
+    return _design(upper="FittedShirt", bottom="SkirtCircle")
+
+
+def _spec_of(design: dict) -> dict:
+    from aipparel.garments import build
+    from aipparel.pattern import to_spec
+
+    return to_spec(build(design))
+
+
+def _records(path: Path, *records: dict) -> Path:
+    path.write_text("".join(json.dumps(r) + "\n" for r in records))
+    return path
+
+
+def _files(folder: Path) -> dict[Path, bytes]:
+    if not folder.exists():
+        return {}
+    return {p.relative_to(folder): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
+
+def _one_error_line(result, *needles: str) -> str:
+    lines = _lines(result.stderr)
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("error: "), lines
+    assert "Traceback" not in result.stderr and "Traceback" not in result.stdout
+    for needle in needles:
+        assert needle in lines[0], (needle, lines[0])
+    return lines[0]
+
+
+def _build(*args: str):
+    return invoke("data", "build", *args)
+
+
+def test_designs_record_without_panels_exits_1_and_writes_nothing(tmp_path):
+    good = {"id": "ok", "design": _skirt(), "specification": _spec_of(_skirt())}
+    empty = {**BASE, "pattern": {**BASE["pattern"], "panels": {}, "stitches": []}}
+    empty["pattern"]["panel_order"] = []
+    src = _records(
+        tmp_path / "d.jsonl", good, {"id": "bad", "design": _skirt(), "specification": empty}
+    )
+    out = tmp_path / "out"
+    res = _build("--designs", str(src), "--out", str(out))
+    assert res.exit_code == 1
+    _one_error_line(res, f"{src}:2:", "not a valid pattern", "no_panels")
+    assert not out.exists()
+
+
+def test_designs_record_with_an_unsewable_specification_exits_1(tmp_path):
+    spec = mutated(put(f"{FL}.edges[1].endpoints", [1, 7]))
+    src = _records(tmp_path / "d.jsonl", {"id": "bad", "design": _skirt(), "specification": spec})
+    res = _build("--designs", str(src), "--out", str(tmp_path / "out"))
+    assert res.exit_code == 1
+    _one_error_line(res, f"{src}:1:", "specification", "not a valid pattern")
+    assert not (tmp_path / "out").exists()
+
+
+def test_shorts_design_with_a_dress_pattern_is_refused(tmp_path):
+    good = {"id": "ok", "design": _skirt(), "specification": _spec_of(_skirt())}
+    wrong = {"id": "shorts", "design": _shorts(), "specification": _spec_of(_dress())}
+    src = _records(tmp_path / "d.jsonl", good, wrong)
+    out = tmp_path / "out"
+    res = _build("--designs", str(src), "--out", str(out), "--block", "1")
+    assert res.exit_code == 1
+    line = _one_error_line(res, f"{src}:2:", "shorts", "disagree", "pant_f_l", "skirt_front")
+    assert "Pants" in line
+    assert not out.exists()  # not even the resumable blocks of the first record
+
+
+def test_a_design_of_another_length_is_refused(tmp_path):
+    wrong = {"id": "long", "design": _skirt(0.9), "specification": _spec_of(_skirt(0.3))}
+    src = _records(tmp_path / "d.jsonl", wrong)
+    res = _build("--designs", str(src), "--out", str(tmp_path / "out"))
+    assert res.exit_code == 1
+    _one_error_line(res, f"{src}:1:", "disagree", "in height")
+
+
+def test_a_refused_record_leaves_the_previous_build_untouched(tmp_path):
+    good = {"id": "ok", "design": _skirt(), "specification": _spec_of(_skirt())}
+    out = tmp_path / "out"
+    first = _build("--designs", str(_records(tmp_path / "a.jsonl", good)), "--out", str(out))
+    assert first.exit_code == 0, first.stderr
+    before = _files(out)
+    assert Path("build.json") in before
+    wrong = {"id": "shorts", "design": _shorts(), "specification": _spec_of(_dress())}
+    src = _records(tmp_path / "b.jsonl", good, wrong)
+    res = _build("--designs", str(src), "--out", str(out), "--overwrite")
+    assert res.exit_code == 1
+    _one_error_line(res, f"{src}:2:")
+    assert _files(out) == before
+
+
+def test_a_design_the_builder_cannot_build_keeps_its_specification_unchecked(tmp_path):
+    """GarmentCode's own pattern of a design outside what the builder makes is still
+    GarmentCode's pattern: kept, and counted as not compared."""
+    from aipparel.data.dataset import read_dataset
+
+    odd = _skirt()
+    odd["pencil-skirt"]["style_side_cut"] = "Sun"
+    src = _records(
+        tmp_path / "d.jsonl", {"id": "sun", "design": odd, "specification": _spec_of(_skirt())}
+    )
+    out = tmp_path / "out"
+    res = _build("--designs", str(src), "--out", str(out))
+    assert res.exit_code == 0, res.stderr
+    manifest = json.loads((out / "build.json").read_text())
+    assert sum(manifest["unchecked"].values()) == 1
+    assert "not implemented" in next(iter(manifest["unchecked"]))
+    assert "1 records were kept without that comparison" in (out / "README.md").read_text()
+    assert [r.id for r in read_dataset(out)] == ["sun"]
+
+
+def test_refusals_through_a_real_process(tmp_path):
+    wrong = {"id": "shorts", "design": _shorts(), "specification": _spec_of(_dress())}
+    src = _records(tmp_path / "d.jsonl", wrong)
+    res = run_cli("data", "build", "--designs", str(src), "--out", "out", cwd=tmp_path)
+    assert res.returncode == 1
+    _one_error_line(res, f"{src}:1:", "disagree")
+    assert not (tmp_path / "out").exists()
+    body = tmp_path / "body.yaml"
+    body.write_text("body: {waist: [80\n")
+    res = run_cli("data", "build", "--num", "1", "--body", str(body), "--out", "out", cwd=tmp_path)
+    assert res.returncode == 2
+    _one_error_line(res, f"{body}:2:", "invalid YAML")
+    assert not (tmp_path / "out").exists()
+
+
+def _mean_all_yaml(**changes: Any) -> str:
+    from aipparel.garments import MEAN_ALL
+
+    body = {**MEAN_ALL, **changes}
+    return yaml_dump({"body": {k: v for k, v in body.items() if v is not _DROP}})
+
+
+_DROP = object()
+
+
+def yaml_dump(data: Any) -> str:
+    import yaml
+
+    return yaml.safe_dump(data)
+
+
+BODY_CASES = [
+    ("invalid_yaml", "body:\n  waist: 80\n   hips: 3\n", ["b.yaml:3:8:", "invalid YAML"]),
+    ("unclosed_list", "body: [1, 2\n", ["b.yaml:2:1:", "invalid YAML"]),
+    ("empty", "", ["b.yaml:", "empty"]),
+    ("not_a_mapping", "- 1\n- 2\n", ["b.yaml:", "expected a mapping"]),
+    ("body_not_a_mapping", "body: 5\n", ["b.yaml:", "body: expected a mapping"]),
+    ("missing_measurement", _mean_all_yaml(waist=_DROP), ["b.yaml:", "missing measurements waist"]),
+    ("non_numeric", _mean_all_yaml(hips="wide"), ["b.yaml:", "body.hips: expected a number"]),
+    ("negative", _mean_all_yaml(waist=-3), ["b.yaml:", "body.waist: must be positive"]),
+    ("zero", _mean_all_yaml(height=0), ["b.yaml:", "body.height: must be positive"]),
+    ("not_finite", _mean_all_yaml(bust=float("nan")), ["b.yaml:", "body.bust: expected a finite"]),
+    ("not_utf8", b"body: {waist: caf\xe9}\n", ["b.yaml:", "not UTF-8"]),
+    ("missing_file", None, ["b.yaml:", "file not found"]),
+]
+
+
+@pytest.mark.parametrize("name, content, needles", BODY_CASES, ids=[c[0] for c in BODY_CASES])
+def test_corrupt_body_file_is_one_line_exit_2(tmp_path, name, content, needles):
+    body = tmp_path / "b.yaml"
+    if isinstance(content, bytes):
+        body.write_bytes(content)
+    elif content is not None:
+        body.write_text(content)
+    out = tmp_path / "out"
+    res = _build("--num", "1", "--body", str(body), "--out", str(out))
+    assert res.exit_code == 2
+    _one_error_line(res, *needles)
+    assert not out.exists()
+
+
+def test_corrupt_body_file_leaves_the_previous_build(tmp_path):
+    good = {"id": "ok", "design": _skirt(), "specification": _spec_of(_skirt())}
+    src = _records(tmp_path / "a.jsonl", good)
+    out = tmp_path / "out"
+    assert _build("--designs", str(src), "--out", str(out)).exit_code == 0
+    before = _files(out)
+    body = tmp_path / "b.yaml"
+    body.write_text(_mean_all_yaml(waist=0))
+    res = _build("--designs", str(src), "--out", str(out), "--body", str(body), "--overwrite")
+    assert res.exit_code == 2
+    _one_error_line(res, "b.yaml:", "body.waist")
+    assert _files(out) == before
+
+
+@pytest.mark.reference
+def test_every_reference_record_agrees_with_its_design(reference_records):
+    """The rule accepts GarmentCode's own patterns of all 1,500 reference designs."""
+    from aipparel.data.dataset import design_disagreement
+    from aipparel.pattern import from_spec
+
+    refused = [
+        (r["id"], why)
+        for r in reference_records
+        if (why := design_disagreement(r["design"], from_spec(r["specification"])))
+    ]
+    assert len(reference_records) == 1500 and refused == []
+
+
+@pytest.mark.reference
+def test_reference_shorts_with_a_reference_dress_disagree(reference_records):
+    from aipparel.data.dataset import design_disagreement
+    from aipparel.pattern import from_spec
+
+    meta = [(r, r["design"]["meta"]) for r in reference_records]
+    shorts = next(r for r, m in meta if m["bottom"]["v"] == "Pants" and m["upper"]["v"] is None)
+    dress = next(r for r, m in meta if m["upper"]["v"] and m["bottom"]["v"] == "SkirtCircle")
+    why = design_disagreement(shorts["design"], from_spec(dress["specification"]))
+    assert why and "panels only in the specification" in why

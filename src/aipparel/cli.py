@@ -477,6 +477,65 @@ def data_build(
     typer.echo(report.summary())
 
 
+@data_app.command("gcd")
+def data_gcd(
+    root: Path = typer.Argument(
+        ..., help="GarmentCodeData folder (garments_5000_*/default_body/<name>/)"
+    ),
+    out: Path = typer.Option(..., "--out", help="output folder (shards, README.md, build.json)"),
+    captions: Path | None = typer.Option(
+        None, "--captions", help="GCD-MM captions folder (<name>/captions.json)"
+    ),
+    editing: Path | None = typer.Option(
+        None,
+        "--editing",
+        help="GCD-MM editing folder (<name>/edited_specification.json, editing_caption.json)",
+    ),
+    split_file: Path | None = typer.Option(
+        None, "--split-file", help="split JSON (train / val / test lists of garment names)"
+    ),
+    body: str = typer.Option("default_body", "--body-folder", help="body folder of each batch"),
+    shard_rows: int = typer.Option(1000, "--shard-rows", help="rows per Parquet shard"),
+    overwrite: bool = typer.Option(False, "--overwrite", help="replace a dataset already in --out"),
+) -> None:
+    """Write the real GarmentCodeData with its GCD-MM annotations as a dataset folder
+    (the layout of `data build`); prints what was read, skipped and missing."""
+    from aipparel.data.dataset import DatasetError
+    from aipparel.data.gcd import write_gcd
+
+    if out.exists() and not out.is_dir():
+        _fail(f"{out}: exists and is not a folder")
+    if (out / "build.json").exists() and not overwrite:
+        _fail(f"{out}: holds a dataset already; give --overwrite to replace it")
+    if shard_rows < 1:
+        _fail(f"--shard-rows: must be at least 1, got {shard_rows}")
+    from rich.progress import Progress
+
+    try:
+        with Progress(transient=True, console=_stderr_console()) as bar:
+            task = bar.add_task("reading garments", total=None)
+
+            def progress(done: int, total: int) -> None:
+                bar.update(task, completed=done, total=total)
+
+            written, tally = write_gcd(
+                root,
+                out,
+                captions=captions,
+                editing=editing,
+                split_file=split_file,
+                body=body,
+                shard_rows=shard_rows,
+                progress=progress,
+            )
+    except DatasetError as err:
+        _fail(str(err), err.code)
+    except OSError as err:
+        _fail(f"{out}: cannot write: {err.strerror or err}")
+    typer.echo(f"wrote {tally.read} garments in {len(written)} shards to {out}")
+    typer.echo(tally.summary())
+
+
 def main() -> None:
     """Entry point: usage errors, like bad files, are one line on stderr."""
     try:
