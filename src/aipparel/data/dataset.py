@@ -64,6 +64,7 @@ from aipparel.garments import DesignError, DesignSpace, GarmentError, build, sam
 from aipparel.pattern.collection import text_lines
 from aipparel.pattern.errors import SpecError
 from aipparel.pattern.spec import Pattern, from_spec, to_spec
+from aipparel.pattern.validate import validate as validate_pattern
 
 __all__ = [
     "SCHEMA",
@@ -72,6 +73,7 @@ __all__ = [
     "DatasetError",
     "GarmentSample",
     "build_dataset",
+    "design_disagreement",
     "make_sample",
     "read_dataset",
     "sampled_id",
@@ -138,10 +140,10 @@ class GarmentSample:
     source: str
     design: dict | None
     specification: dict
-    title: str
+    title: str | None  # None where unknown (a GarmentCodeData garment without a design)
     keywords: tuple[str, ...]
-    description: str
-    occasion: str
+    description: str | None  # None where unknown (no GCD-MM caption)
+    occasion: str | None
     edit_rule: str | None
     edit_modification: str | None
     edit_forward: str | None
@@ -379,7 +381,7 @@ def _row_stats(s: GarmentSample) -> dict:
         "wb": meta.get("wb"),
         "title": s.title,
         "keywords": list(s.keywords),
-        "words": len(s.description.split()),
+        "words": len((s.description or "").split()),
         "rule": s.edit_rule,
         "edited_built": s.edited_specification is not None,
         "modification": s.edit_modification,
@@ -401,12 +403,23 @@ class _Job:
 
 
 def _run_attempt(job: _Job, item: tuple[str, Any, Any]) -> tuple[str, Any, Any]:
-    """('ok', row, (stats, unpaired reason)) or ('skip', reason, None)."""
+    """('ok', row, (stats, unpaired reason)), ('skip', reason, None) or, for a
+    record whose design and specification disagree, ('refuse', gid, why)."""
     gid, design, spec = item
+    unchecked = None
     if design is None:  # a sampled attempt: the design is drawn here, from its index
         space = job.space or DesignSpace.default()
         design = sample(space, np.random.default_rng([job.seed, int(spec)]))
         spec = None
+    elif spec is not None:
+        try:
+            why = design_disagreement(design, from_spec(spec), job.body)
+        except GarmentError as err:  # the builder cannot build it: kept unchecked
+            why, unchecked = None, err.reason
+        except (SpecError, DesignError) as err:
+            why = str(err)
+        if why is not None:
+            return "refuse", gid, why
     try:
         row, unpaired = make_sample(
             design,
@@ -419,7 +432,10 @@ def _run_attempt(job: _Job, item: tuple[str, Any, Any]) -> tuple[str, Any, Any]:
         )
     except GarmentError as err:
         return "skip", err.reason, None
-    return "ok", row.to_row(), (_row_stats(row), unpaired)
+    stats = _row_stats(row)
+    if unchecked is not None:
+        stats["unchecked"] = _reason_key(unchecked)
+    return "ok", row.to_row(), (stats, unpaired)
 
 
 class _Runner:
@@ -485,12 +501,17 @@ def _read_lines(path: Path) -> Iterator[tuple[int, str]]:
         raise DatasetError(f"{path}: cannot read: {err}") from None
 
 
-def read_designs(path: str | os.PathLike) -> list[tuple[str, Any, Any]]:
+def read_designs(
+    path: str | os.PathLike, lines: dict[str, int] | None = None
+) -> list[tuple[str, Any, Any]]:
     """(id, design, specification or None) of each line of a JSON Lines file.
 
     A line is ``{"id", "design", "specification"?}`` (the reference records) or a
-    bare design. Every design is checked against the design space first, so bad
-    input stops the build before it starts, naming the file, line and parameter.
+    bare design. Every design is checked against the design space and every
+    specification read and validated (:func:`aipparel.pattern.validate`) first,
+    so bad input stops the build before it starts, naming the file, line and
+    parameter; a specification that is not a valid pattern raises with
+    ``code`` 1. ``lines``, when given, is filled with each id's line number.
     """
     path = Path(path)
     space = DesignSpace.default()
@@ -519,17 +540,83 @@ def read_designs(path: str | os.PathLike) -> list[tuple[str, Any, Any]]:
             raise DatasetError(f"{where}: design.{errors[0]}")
         spec = row.get("specification") if "design" in row else None
         if spec is not None:
-            try:
-                from_spec(spec)
-            except SpecError as err:
-                raise DatasetError(f"{where}: specification: {err}", code=1) from None
+            _check_specification(spec, where)
         if gid in seen:
             raise DatasetError(f"{where}: id {gid!r} appears twice")
         seen.add(gid)
         out.append((gid, design, spec))
+        if lines is not None:
+            lines[gid] = n
     if not out:
         raise DatasetError(f"{path}: no designs (the file has no JSON lines)")
     return out
+
+
+def _check_specification(spec: Any, where: str) -> None:
+    """Refuse (exit 1) a record's specification that is not a valid pattern."""
+    try:
+        pattern = from_spec(spec)
+    except SpecError as err:
+        raise DatasetError(f"{where}: specification: {err}", code=1) from None
+    errors = [f for f in validate_pattern(pattern, warnings=False) if f.severity == "error"]
+    if errors:
+        first = errors[0]
+        at = f".{first.path}" if first.path else ""
+        more = f" (and {len(errors) - 1} more errors)" if len(errors) > 1 else ""
+        raise DatasetError(
+            f"{where}: specification{at}: not a valid pattern: {first.message} "
+            f"[{first.code}]{more}",
+            code=1,
+        )
+
+
+#: design and specification agree when the panel names are the same and each
+#: panel's width and height (of its vertices) differ by at most
+#: ``PANEL_SIZE_TOLERANCE[0]`` cm plus ``PANEL_SIZE_TOLERANCE[1]`` of the larger
+PANEL_SIZE_TOLERANCE = (1.0, 0.15)
+
+
+def _names(names: Iterable[str], n: int = 6) -> str:
+    names = sorted(names)
+    more = f" (+{len(names) - n} more)" if len(names) > n else ""
+    return ", ".join(names[:n]) + more if names else "none"
+
+
+def design_disagreement(design: Any, pattern: Pattern, body: Mapping | None = None) -> str | None:
+    """Why ``pattern`` is not the pattern of ``design`` (None when they agree).
+
+    The design is built (:func:`aipparel.garments.build`, on ``body``) and
+    compared with ``pattern``: the panel names must be the same, and each panel's
+    width and height within :data:`PANEL_SIZE_TOLERANCE` (loose enough for
+    GarmentCode's own numerics and a nearby body, tight enough for another
+    length or garment). Placement (translation, rotation) is not compared.
+    Raises :class:`GarmentError` when the design cannot be built (the caller
+    decides what that means).
+    """
+    values = _values_form(design)
+    built = build(values, body)
+    if set(built.panels) != set(pattern.panels):
+        meta = values.get("meta", {})
+        parts = "/".join(str(meta.get(k) or "-") for k in ("upper", "wb", "bottom"))
+        return (
+            f"the design ({parts}) and its specification disagree: panels only in the "
+            f"specification: {_names(set(pattern.panels) - set(built.panels))}; only in "
+            f"the design's pattern: {_names(set(built.panels) - set(pattern.panels))}"
+        )
+    absolute, share = PANEL_SIZE_TOLERANCE
+    for name in built.panels:
+        a = np.asarray(built.panels[name].vertices, dtype=float)
+        b = np.asarray(pattern.panels[name].vertices, dtype=float)
+        if not len(a) or not len(b):
+            continue
+        size_a, size_b = np.ptp(a, axis=0), np.ptp(b, axis=0)
+        for axis, x, y in zip(("width", "height"), size_a, size_b, strict=True):
+            if abs(x - y) > absolute + share * max(x, y):
+                return (
+                    f"the design and its specification disagree: panel {name} is {y:.1f} cm "
+                    f"in {axis} in the specification and {x:.1f} cm built from the design"
+                )
+    return None
 
 
 def _stem(path: Path) -> str:
@@ -620,8 +707,9 @@ def build_dataset(
     if block < 1 or shard_rows < 1:
         raise DatasetError("block and shard_rows must be at least 1")
     records = None
+    lines: dict[str, int] = {}
     if designs is not None:
-        records = read_designs(designs)
+        records = read_designs(designs, lines)
         if num is not None:
             if num < 1:
                 raise DatasetError(f"--num: must be at least 1, got {num}")
@@ -678,6 +766,7 @@ def build_dataset(
                 f"{out}: holds a build with other settings ({_diff(old, args)}); "
                 "give --overwrite to replace it"
             )
+    out_existed = out.exists()
     work.mkdir(parents=True, exist_ok=True)
     _atomic_bytes(work / "recipe.json", (_dumps(recipe) + "\n").encode())
 
@@ -711,6 +800,16 @@ def build_dataset(
             rows_done += meta["rows"]
             if progress:
                 progress(min(rows_done, total), total)
+    except _Refused as err:
+        # nothing of this build is kept; an earlier build in ``out`` is left as it was
+        if runner is not None:
+            runner.close()
+            runner = None
+        shutil.rmtree(work, ignore_errors=True)
+        if not out_existed:
+            shutil.rmtree(out, ignore_errors=True)
+        where = f"{designs}:{lines[err.gid]}" if err.gid in lines else str(designs)
+        raise DatasetError(f"{where}: {err.gid}: {err.why}", code=1) from None
     finally:
         if runner is not None:
             runner.close()
@@ -734,6 +833,14 @@ def _read_json(path: Path) -> dict:
     return data if isinstance(data, dict) else {}
 
 
+class _Refused(Exception):
+    """A record whose design and specification disagree (``gid``, ``why``)."""
+
+    def __init__(self, gid: str, why: str):
+        self.gid, self.why = gid, why
+        super().__init__(gid, why)
+
+
 def _run_block(runner: _Runner, items: list, work: Path, b: int, progress, done, total) -> dict:
     """Run one block's attempts in order; stop early once ``total`` rows exist (only
     the last block stops early, and where it does depends on the arguments alone)."""
@@ -742,6 +849,8 @@ def _run_block(runner: _Runner, items: list, work: Path, b: int, progress, done,
     attempts = 0
     for status, value, extra in runner.map(items):
         attempts += 1
+        if status == "refuse":
+            raise _Refused(value, extra)
         if status == "skip":
             skipped[_reason_key(value)] += 1
         else:
@@ -863,6 +972,9 @@ def _assemble(
         "unpaired": dict(sorted(unpaired.items())),
         "shards": shards,
     }
+    if args["source"] == "designs":  # records kept without the design-vs-pattern check
+        unchecked = Counter(s["unchecked"] for s in stats if s.get("unchecked"))
+        manifest["unchecked"] = dict(sorted(unchecked.items()))
     _atomic_bytes(out / "build.json", (json.dumps(manifest, indent=1) + "\n").encode())
     return BuildReport(
         out=out,
@@ -891,10 +1003,10 @@ COLUMN_DOCS = (
     ("source", "string", "`sampled`, `designs` (given design file) or `gcd`"),
     ("design", "string (JSON)", "the design parameters, values form"),
     ("specification", "string (JSON)", "the sewing pattern, GarmentCode specification"),
-    ("title", "string", "rule-based garment title"),
+    ("title", "string or null", "rule-based garment title (null: no design known)"),
     ("keywords", "list of strings", "rule-based keywords"),
-    ("description", "string", "natural-language description"),
-    ("occasion", "string", "an occasion the garment suits"),
+    ("description", "string or null", "natural-language description (null: none known)"),
+    ("occasion", "string or null", "an occasion the garment suits (null: none known)"),
     ("edit_rule", "string or null", "the edit rule family"),
     ("edit_modification", "string or null", "the modification made (one of the describable edits)"),
     ("edit_forward", "string or null", "instruction turning the garment into the edited one"),
@@ -924,12 +1036,19 @@ def _top(counter: Counter, n: int) -> list[tuple[str, int]]:
 
 
 def dataset_card(
-    stats: list[dict], attempts: int, skipped: dict, unpaired: dict, args: dict
+    stats: list[dict],
+    attempts: int,
+    skipped: dict,
+    unpaired: dict,
+    args: dict,
+    missing: Mapping | None = None,
 ) -> str:
     """The README.md of a built dataset: how it was made, counts and statistics.
 
     Only counts and the build's arguments go in (no times, no paths), so the same
-    build always writes the same card.
+    build always writes the same card. For GarmentCodeData (``args["source"]``
+    ``gcd``) ``attempts`` counts the garment folders found and ``missing`` what
+    was missing by what.
     """
     from aipparel.data.images import BODY_FRAME
 
@@ -940,39 +1059,89 @@ def dataset_card(
     for k in present:
         lines += [f"  - split: {k}", f"    path: data/{k}-*"]
     lines += ["---", "", "# GCD-MM-style garment dataset", ""]
-    if args["source"] == "sampled":
+    gcd = args.get("source") == "gcd"
+    if args.get("source") == "sampled":
         how = (
             f"{n} garments sampled from GarmentCode's design space with seed {args['seed']} "
             f"(`aipparel data build --num {args['num']} --seed {args['seed']}`)"
         )
-    else:
+    elif args.get("source") == "designs":
         how = (
             f"{n} garments annotated from a given design file (sha256 "
             f"`{str(args['designs_sha256'])[:16]}`, `aipparel data build --designs ...`)"
         )
+    else:
+        how = f"{n} garments"
+    if gcd:
+        lines += [
+            f"{n} garments of GarmentCodeData (Korosteleva et al. 2024) with the GCD-MM "
+            "annotations published with AIpparel (CVPR 2025), read by `aipparel data gcd`: "
+            "each garment's sewing pattern, design parameters, renders, description, "
+            "occasion and edit pair as published, where present (null where missing), "
+            "and a title and keywords computed from the design parameters by the "
+            "`aipparel` package.",
+            "",
+        ]
+    else:
+        lines += [
+            f"{how}, each with a sewing pattern, a title, keywords, a description, an "
+            "occasion, an edit pair where one could be made, and front and back pictures. "
+            "Built offline by the `aipparel` package in the manner of GCD-MM (AIpparel, "
+            "CVPR 2025, section 3.1).",
+            "",
+        ]
+    image_note = IMAGE_NOTE.format(side=BODY_FRAME[2], size=args.get("image_size", DEFAULT_SIZE))
+    if gcd:
+        image_note = (
+            "The front and back images are GarmentCodeData's own renders of the draped "
+            "garment. Where a render is missing it is replaced by a stand-in: " + image_note
+        )
+    made = (
+        f"{attempts} designs were tried and {n} kept. A design is skipped when the "
+        "garment builder does not build its garment type yet (`not implemented`) or "
+        "when GarmentCode itself would refuse it (`rejected`)."
+    )
+    if gcd:
+        made = (
+            f"{attempts} garment folders were found and {n} read. A garment is skipped "
+            "when its sewing pattern is missing or unreadable."
+        )
     lines += [
-        f"{how}, each with a sewing pattern, a title, keywords, a description, an "
-        "occasion, an edit pair where one could be made, and front and back pictures. "
-        "Built offline by the `aipparel` package in the manner of GCD-MM (AIpparel, "
-        "CVPR 2025, section 3.1).",
-        "",
         "## Splits",
         "",
         *_table([(k, splits[k]) for k in SPLITS] + [("all", n)], ("split", "garments")),
         "",
         "## Images",
         "",
-        IMAGE_NOTE.format(side=BODY_FRAME[2], size=args["image_size"]),
+        image_note,
         "",
         "## How the garments were made",
         "",
-        f"{attempts} designs were tried and {n} kept. A design is skipped when the "
-        "garment builder does not build its garment type yet (`not implemented`) or "
-        "when GarmentCode itself would refuse it (`rejected`).",
+        made,
         "",
     ]
     if skipped:
         lines += [*_table(_top(Counter(skipped), 25), ("skipped because", "designs")), ""]
+    if missing:
+        lines += [
+            "Missing or unreadable annotations (the row keeps null there):",
+            "",
+            *_table(_top(Counter(missing), 25), ("missing", "garments")),
+            "",
+        ]
+    if args["source"] == "designs":
+        unchecked = Counter(s["unchecked"] for s in stats if s.get("unchecked"))
+        tol = PANEL_SIZE_TOLERANCE
+        lines += [
+            "Every record's specification was validated, and its design built and "
+            "compared with it: the same panel names, and each panel's width and height "
+            f"within {tol[0]:g} cm + {tol[1]:.0%}. "
+            f"{sum(unchecked.values())} records were kept without that comparison "
+            "because the builder cannot build their design.",
+            "",
+        ]
+        if unchecked:
+            lines += [*_table(_top(unchecked, 15), ("not compared because", "records")), ""]
     parts = Counter((s["upper"] or "-", s["wb"] or "-", s["bottom"] or "-") for s in stats)
     lines += [
         "## Statistics",
@@ -996,9 +1165,13 @@ def dataset_card(
             ("per pattern", "min", "mean", "median", "max"),
         ),
         "",
-        f"Titles ({len({s['title'] for s in stats})} distinct), the most common:",
+        f"Titles ({len({s['title'] for s in stats if s['title'] is not None})} distinct), "
+        "the most common:",
         "",
-        *_table(_top(Counter(s["title"] for s in stats), 12), ("title", "garments")),
+        *_table(
+            _top(Counter(s["title"] for s in stats if s["title"] is not None), 12),
+            ("title", "garments"),
+        ),
         "",
         "Keywords, the most common:",
         "",
@@ -1007,17 +1180,26 @@ def dataset_card(
         ),
         "",
     ]
-    paired = [s for s in stats if s["rule"] is not None]
-    lines += [
-        "## Edit pairs",
-        "",
-        f"{len(paired)} of {n} garments have an edit (rule, forward and reverse "
-        f"instructions, edited design), {sum(s['edited_built'] for s in paired)} of them "
-        "with the edited pattern built, with "
-        f"{len({s['modification'] for s in paired})} distinct modifications.",
-        "",
-    ]
-    if paired:
+    paired = [s for s in stats if s.get("paired", s["rule"] is not None)]
+    if gcd:
+        lines += [
+            "## Edit pairs",
+            "",
+            f"{len(paired)} of {n} garments have an edit pair (edited pattern, forward and "
+            "reverse instructions).",
+            "",
+        ]
+    else:
+        lines += [
+            "## Edit pairs",
+            "",
+            f"{len(paired)} of {n} garments have an edit (rule, forward and reverse "
+            f"instructions, edited design), {sum(s['edited_built'] for s in paired)} of them "
+            "with the edited pattern built, with "
+            f"{len({s['modification'] for s in paired})} distinct modifications.",
+            "",
+        ]
+    if paired and not gcd:
         lines += [*_table(_top(Counter(s["rule"] for s in paired), 30), ("rule", "pairs")), ""]
     if unpaired:
         lines += [*_table(_top(Counter(unpaired), 15), ("no edit pair because", "garments")), ""]
@@ -1071,25 +1253,103 @@ def _split_rank(name: str) -> int:
 
 
 def write_samples(
-    samples: Iterable[GarmentSample], out: str | os.PathLike, shard_rows: int = DEFAULT_SHARD_ROWS
+    samples: Iterable[GarmentSample],
+    out: str | os.PathLike,
+    shard_rows: int = DEFAULT_SHARD_ROWS,
+    *,
+    args: Mapping | None = None,
+    counts: Callable[[], Mapping] | None = None,
 ) -> list[Path]:
     """Write any samples (e.g. read from GarmentCodeData by :mod:`aipparel.data.gcd`)
-    as split shards ``out/data/{split}-*.parquet`` in the dataset's schema."""
+    as split shards ``out/data/{split}-*.parquet`` in the dataset's schema, with the
+    dataset card ``out/README.md`` and the manifest ``out/build.json``.
+
+    Rows are written to ``out/.writing/`` as they come (``shard_rows`` a file) and
+    moved into ``data/`` only once every sample has been read, so a failure while
+    reading leaves an earlier dataset in ``out`` as it was. ``args``: the
+    manifest's arguments (``source`` and ``image_size`` also shape the card).
+    ``counts()`` is called once every sample is read (a tally filled while
+    reading) and gives ``found`` (garments looked at), ``skipped`` and ``missing``
+    (``{reason: n}``) for the card and the manifest. Returns the shards written.
+    """
     out = Path(out)
     _check_out(out)
-    by_split: dict[str, list[dict]] = {k: [] for k in SPLITS}
-    for s in samples:
-        if s.split not in by_split:
-            raise DatasetError(f"{s.id}: unknown split {s.split!r}")
-        by_split[s.split].append(s.to_row())
+    if shard_rows < 1:
+        raise DatasetError("shard_rows must be at least 1")
+    out_existed = out.exists()
+    staging = out / ".writing"
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir(parents=True)
+    buffers: dict[str, list[dict]] = {k: [] for k in SPLITS}
+    parts = dict.fromkeys(SPLITS, 0)
+    stats: list[dict] = []
+    sources: Counter = Counter()
+
+    def flush(split: str) -> None:
+        path = staging / f"{split}-{parts[split]:05d}.parquet"
+        _write_parquet(pa.Table.from_pylist(buffers[split], schema=SCHEMA), path)
+        parts[split] += 1
+        buffers[split] = []
+
+    try:
+        for s in samples:
+            if s.split not in buffers:
+                raise DatasetError(f"{s.id}: unknown split {s.split!r}")
+            buffers[s.split].append(s.to_row())
+            stats.append({**_row_stats(s), "paired": s.has_edit})
+            sources[s.source] += 1
+            if len(buffers[s.split]) >= shard_rows:
+                flush(s.split)
+        for split in SPLITS:
+            if buffers[split]:
+                flush(split)
+        found = dict(counts() if counts is not None else {})
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        if not out_existed:
+            shutil.rmtree(out, ignore_errors=True)
+        raise
+    source = next(iter(sources)) if len(sources) == 1 else "mixed"
+    args = {"source": source, "image_size": DEFAULT_SIZE, **(args or {})}
+    args["shard_rows"] = shard_rows
     data = out / "data"
     data.mkdir(parents=True, exist_ok=True)
     written = []
-    for split, rows in by_split.items():
-        n = math.ceil(len(rows) / shard_rows)
+    for split in SPLITS:
+        n = parts[split]
         for i in range(n):
             path = data / f"{split}-{i:05d}-of-{n:05d}.parquet"
-            chunk = rows[i * shard_rows : (i + 1) * shard_rows]
-            _write_parquet(pa.Table.from_pylist(chunk, schema=SCHEMA), path)
+            os.replace(staging / f"{split}-{i:05d}.parquet", path)
             written.append(path)
+    keep = {p.name for p in written}
+    for old in data.glob("*.parquet"):  # shards of an earlier, replaced dataset
+        if old.name not in keep:
+            old.unlink()
+    shutil.rmtree(staging, ignore_errors=True)
+    skipped = dict(sorted(Counter(found.get("skipped", {})).items()))
+    missing = dict(sorted(Counter(found.get("missing", {})).items()))
+    splits = Counter(s["split"] for s in stats)
+    card = dataset_card(
+        stats, int(found.get("found", len(stats))), skipped, {}, args, missing=missing
+    )
+    _atomic_bytes(out / "README.md", card.encode("utf-8"))
+    manifest = {
+        "format": FORMAT,
+        "args": args,
+        "rows": len(stats),
+        "splits": {k: splits[k] for k in SPLITS},
+        "found": int(found.get("found", len(stats))),
+        "skipped": skipped,
+        "missing": missing,
+        "shards": [
+            {
+                "path": f"data/{p.name}",
+                "rows": pq.ParquetFile(p).metadata.num_rows,
+                "bytes": p.stat().st_size,
+                "sha256": _sha256(p),
+            }
+            for p in written
+        ],
+    }
+    _atomic_bytes(out / "build.json", (json.dumps(manifest, indent=1) + "\n").encode())
     return written
