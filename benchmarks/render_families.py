@@ -8,7 +8,14 @@ flat. All pattern drawings use this project's renderer, so the two front views
 differ only where the patterns do. Also writes ``index.png`` with every sheet.
 The last line is one JSON object listing the files and each design's Panel L2.
 
+``--contact-sheet PATH`` instead writes one sheet of the dataset's pictures
+(:func:`aipparel.data.images.garment_images`, front beside back) for garments
+sampled from the design space, three of every family in :data:`SHEET_FAMILIES`
+(each skirt type, pants, fitted and loose tops, dresses, jumpsuits, hoods,
+turtlenecks, lapels, cuffs, asymmetric tops); it needs no reference data.
+
     python benchmarks/render_families.py [--out out/families]
+    python benchmarks/render_families.py --contact-sheet out/contact.png [--per-family 3]
 """
 
 from __future__ import annotations
@@ -52,6 +59,106 @@ FAMILIES = [
 SIZE = 360
 
 
+def _skirt(kind):
+    return lambda d: d["meta.upper"] is None and d["meta.bottom"] == kind
+
+
+def _top(d) -> bool:
+    return d["meta.upper"] is not None and d["meta.bottom"] is None
+
+
+#: (label, test on the flat design values) of the contact sheet's families
+SHEET_FAMILIES = [
+    *[
+        (k, _skirt(k))
+        for k in (
+            "SkirtCircle",
+            "AsymmSkirtCircle",
+            "GodetSkirt",
+            "Skirt2",
+            "SkirtManyPanels",
+            "PencilSkirt",
+            "SkirtLevels",
+        )
+    ],
+    ("pants", _skirt("Pants")),
+    ("fitted top", lambda d: _top(d) and d["meta.upper"] == "FittedShirt"),
+    ("loose shirt", lambda d: _top(d) and d["meta.upper"] == "Shirt"),
+    (
+        "dress",
+        lambda d: d["meta.upper"] is not None and d["meta.bottom"] not in (None, "Pants"),
+    ),
+    ("jumpsuit", lambda d: d["meta.upper"] is not None and d["meta.bottom"] == "Pants"),
+    ("hood", lambda d: d["meta.upper"] and d["collar.component.style"] == "Hood2Panels"),
+    ("turtleneck", lambda d: d["meta.upper"] and d["collar.component.style"] == "Turtle"),
+    ("lapel", lambda d: d["meta.upper"] and d["collar.component.style"] == "SimpleLapel"),
+    (
+        "cuffs",
+        lambda d: (
+            d["meta.upper"] and not d["sleeve.sleeveless"] and d["sleeve.cuff.type"] is not None
+        ),
+    ),
+    ("asymmetric top", lambda d: d["meta.upper"] and d["left.enable_asym"]),
+]
+TILE = 192
+
+
+def sampled_families(per_family: int = 3, seed: int = 0, limit: int = 20000):
+    """[(family, seed, pattern)]: the first ``per_family`` garments that build, per
+    family of :data:`SHEET_FAMILIES` (a garment counts for one family only)."""
+    import random
+
+    from aipparel.garments import DesignSpace, sample
+
+    space = DesignSpace.default()
+    found = {label: [] for label, _ in SHEET_FAMILIES}
+    for k in range(seed, seed + limit):
+        if all(len(v) >= per_family for v in found.values()):
+            break
+        design = sample(space, random.Random(k))
+        d = _flat(design)
+        label = next(
+            (lab for lab, test in SHEET_FAMILIES if len(found[lab]) < per_family and test(d)),
+            None,
+        )
+        if label is None:
+            continue
+        try:
+            found[label].append((k, build(design)))
+        except GarmentError:
+            continue
+    return [(label, k, p) for label, _ in SHEET_FAMILIES for k, p in found[label]]
+
+
+def contact_sheet(path: Path, per_family: int = 3, seed: int = 0, columns: int = 5) -> dict:
+    """Write the dataset pictures of :func:`sampled_families` as one PNG sheet."""
+    import io
+    import time
+
+    from aipparel.data.images import garment_images
+
+    picks = sampled_families(per_family, seed)
+    cell_w, cell_h = 2 * TILE + 8, TILE + 16
+    rows = (len(picks) + columns - 1) // columns
+    sheet = Image.new("RGB", (columns * cell_w, rows * cell_h), (235, 235, 235))
+    draw = ImageDraw.Draw(sheet)
+    seconds, out = 0.0, []
+    for i, (label, k, pattern) in enumerate(picks):
+        t = time.perf_counter()
+        imgs = garment_images(pattern, TILE)
+        seconds += time.perf_counter() - t
+        x, y = (i % columns) * cell_w, (i // columns) * cell_h
+        for j, png in enumerate((imgs.front, imgs.back)):
+            with Image.open(io.BytesIO(png)) as img:
+                sheet.paste(img, (x + 2 + j * (TILE + 2), y + 14))
+        draw.text((x + 4, y + 1), f"{label} (seed {k})", fill="black")
+        out.append({"family": label, "seed": k, "frame_cm": [round(v, 2) for v in imgs.frame]})
+    path.parent.mkdir(parents=True, exist_ok=True)
+    sheet.save(path)
+    ms = 1000 * seconds / max(1, len(picks))
+    return {"contact_sheet": str(path), "garments": out, "ms_per_garment": round(ms, 2)}
+
+
 def _flat(values: dict, prefix: str = "") -> dict:
     out = {}
     for k, v in values.items():
@@ -81,7 +188,13 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reference", type=Path, default=DEFAULT_REFERENCE)
     ap.add_argument("--out", type=Path, default=Path("out/families"))
+    ap.add_argument("--contact-sheet", type=Path, help="write the dataset pictures' sheet here")
+    ap.add_argument("--per-family", type=int, default=3)
+    ap.add_argument("--seed", type=int, default=0, help="first sampling seed of the sheet")
     args = ap.parse_args()
+    if args.contact_sheet is not None:
+        print(json.dumps(contact_sheet(args.contact_sheet, args.per_family, args.seed)))
+        return 0
     src = args.reference / "garmentcode" / "patterns.jsonl.gz"
     if not src.exists():
         print(f"error: {src}: not found (needs the shared reference data)", file=sys.stderr)

@@ -20,12 +20,15 @@ the same facts) are computed by :func:`derived`:
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 
+import numpy as np
 import yaml
 
 #: GarmentCode's default body ``mean_all``: cm, and degrees for ``arm_pose_angle``
@@ -134,3 +137,52 @@ def load_body(path: str | os.PathLike) -> dict[str, float]:
 def default_body() -> dict[str, float]:
     """``mean_all`` with its derived measurements."""
     return derived(MEAN_ALL)
+
+
+# --------------------------------------------------------------------------- body meshes
+
+#: folder of the packaged body meshes (``<name>_body.npz``; see its README.md)
+MESH_DIR = Path(__file__).resolve().parent / "assets"
+
+
+@dataclass(frozen=True, eq=False)
+class BodyMesh:
+    """A triangle mesh of a body in the patterns' frame: cm, y up, front toward +z.
+
+    ``vertices``: float32 (V, 3); ``faces``: int32 (F, 3) vertex indices. Both are
+    read-only arrays shared by every caller of :func:`body_mesh`.
+    """
+
+    name: str
+    vertices: np.ndarray
+    faces: np.ndarray
+
+
+def mesh_names() -> tuple[str, ...]:
+    """The names :func:`body_mesh` can load."""
+    return tuple(sorted(p.name[: -len("_body.npz")] for p in MESH_DIR.glob("*_body.npz")))
+
+
+def body_mesh(name: str = "mean_all") -> BodyMesh:
+    """The packaged body mesh ``name`` (GarmentCode's ``mean_all`` by default).
+
+    Read once per process; the arrays are read-only.
+    """
+    return _load_mesh(str(name))
+
+
+@functools.lru_cache(maxsize=8)
+def _load_mesh(name: str) -> BodyMesh:
+    path = MESH_DIR / f"{name}_body.npz"
+    if not path.is_file():
+        raise BodyError(f"body mesh {name!r}: not packaged (have: {', '.join(mesh_names())})")
+    with np.load(path) as data:
+        vertices = np.ascontiguousarray(data["vertices"], dtype=np.float32)
+        faces = np.ascontiguousarray(data["faces"], dtype=np.int32)
+    if vertices.ndim != 2 or vertices.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3:
+        raise BodyError(f"{path}: expected (V, 3) vertices and (F, 3) faces")
+    if len(faces) and (faces.min() < 0 or faces.max() >= len(vertices)):
+        raise BodyError(f"{path}: face index out of range")
+    vertices.flags.writeable = False
+    faces.flags.writeable = False
+    return BodyMesh(name, vertices, faces)
