@@ -408,3 +408,261 @@ def test_rule_counts(buildable: list[dict]) -> None:
     expected = Counter(edits.make_edit(d, 1_000_003 + i).rule for i, d in enumerate(bottoms))
     assert {k: v for k, v in edits.rule_counts(bottoms, seed=1).items() if v} == dict(expected)
     print("\nrule counts on", len(bottoms), "buildable reference bottoms:", counts)
+
+
+# --- measured instructions, visibility, weights, several pairs, the checker ----------------
+
+from aipparel.data import check_edits  # noqa: E402
+from aipparel.data.measure import measure  # noqa: E402
+from aipparel.garments import sample  # noqa: E402
+
+_ABOUT_CM = r"about (\d+) cm"
+_ABOUT_PCT = r"about (\d+)%"
+
+
+def _pair(d: dict, name: str) -> tuple:
+    m = MODS[name]
+    return build(d), build(edits.apply(d, m)), m
+
+
+def _sampled(n: int, seed: int, tops: bool | None = None) -> list[tuple[dict, object]]:
+    """``n`` sampled designs that build, with their patterns."""
+    gen = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        d = SPACE.to_values(sample(SPACE, gen))
+        if tops is not None and bool(d["meta"]["upper"]) != tops:
+            continue
+        try:
+            out.append((d, build(d)))
+        except GarmentError:
+            continue
+    return out
+
+
+@pytest.mark.parametrize(
+    ("changes", "name"),
+    [
+        ({**FITTED_TOP, "sleeve.length": 0.4}, "sleeve_length: shorter"),
+        (
+            {**FITTED_TOP, "sleeve.length": 0.4, "sleeve.cuff.type": "CuffBand"},
+            "sleeve_length: longer",
+        ),
+        ({"meta.bottom": "PencilSkirt", "pencil-skirt.length": 0.5}, "skirt_length: longer"),
+        ({"meta.bottom": "Pants", "pants.length": 0.8}, "pants_length: shorter"),
+        ({**SHIRT_DRESS, "shirt.length": 1.2}, "top_length: longer"),
+    ],
+)
+def test_stated_amounts_are_the_measured_ones(changes: dict, name: str) -> None:
+    import re
+
+    d = design(changes)
+    src, dst, m = _pair(d, name)
+    ms, mt = measure(src), measure(dst)
+    if m.rule == "sleeve_length":
+        x, y = (np.mean([s.length_cm for s in mm.sleeves.values() if s]) for mm in (ms, mt))
+    elif m.rule == "top_length":
+        x, y = -ms.top_hem_y, -mt.top_hem_y
+    else:
+        x, y = -ms.bottom_hem_y, -mt.bottom_hem_y
+    stated = 0
+    for seed in range(40):
+        for text, a, b in zip(
+            edits.instructions(d, m, seed, source_pattern=src, edited_pattern=dst),
+            (x, y),
+            (y, x),
+            strict=True,
+        ):
+            for n in re.findall(_ABOUT_CM, text):
+                assert abs(int(n) - abs(b - a)) <= max(1.0, 0.1 * abs(b - a)), (text, b - a)
+                stated += 1
+            for n in re.findall(_ABOUT_PCT, text):
+                assert abs(int(n) - abs(b / a - 1) * 100) <= 2.5, (text, b / a)
+                stated += 1
+            longer = "longer" in text or "lengthen" in text or "extend" in text
+            assert not (longer and ("shorter" in text or "shorten" in text)), text
+    assert stated > 5
+    # the unbuilt texts leave amounts out
+    for seed in range(20):
+        forward, reverse = edits.instructions(d, m, seed)
+        assert "cm" not in forward + reverse and "%" not in forward + reverse
+
+
+def test_sleeve_band_words_are_the_measured_ones() -> None:
+    d = design({**FITTED_TOP, "sleeve.length": 0.4})
+    src, dst, m = _pair(d, "sleeve_length: longer")
+    words = {
+        mm: check_edits.band(s.fraction, edits.MEASURED_SLEEVE_LENGTHS)
+        for mm, s in (
+            ("src", measure(src).sleeves["right"]),
+            ("dst", measure(dst).sleeves["right"]),
+        )
+    }
+    turned = [
+        f
+        for seed in range(60)
+        for f, _ in [edits.instructions(d, m, seed, source_pattern=src, edited_pattern=dst)]
+        if " into " in f
+    ]
+    assert turned
+    for f in turned:
+        assert f"{words['src']} sleeves into" in f and f"into {words['dst']} sleeves" in f, f
+
+
+def test_symmetry_names_every_difference() -> None:
+    asym = design(
+        {
+            **FITTED_TOP,
+            "collar.f_collar": "VNeckHalf",
+            "collar.b_collar": "CircleNeckHalf",
+            "left.enable_asym": True,
+            "left.collar.f_collar": "SquareNeckHalf",
+            "left.collar.b_collar": "VNeckHalf",
+            "left.collar.width": 0.2,
+            "left.sleeve.sleeveless": False,
+            "left.sleeve.length": 0.9,
+            "left.sleeve.cuff.type": "CuffBand",
+            "left.sleeve.opening_dir_mix": 0.1,
+        }
+    )
+    src, dst, m = _pair(asym, "symmetry: asymmetric -> symmetric")
+    halves = check_edits.half_differences(src)
+    assert {"neckline", "back neckline", "sleeve length", "cuff"} <= set(halves)
+    assert check_edits.half_differences(dst) == {}
+    for seed in range(10):
+        forward, reverse = edits.instructions(asym, m, seed, source_pattern=src, edited_pattern=dst)
+        for text in (forward, reverse):
+            low = text.lower()
+            assert "square neckline" in low or "v-neckline" in low, text
+            assert "back" in low and "cuff" in low and "sleeve" in low and " cm " in low, text
+        assert check_edits.check_edit(src, dst, m.rule, forward, reverse) == []
+    # a text that names only one of the differences is flagged
+    found = check_edits.check_edit(
+        src,
+        dst,
+        m.rule,
+        "Make the top symmetric.",
+        "Make the top asymmetric: remove the left sleeve.",
+    )
+    assert any("does not name" in x for x in found) and any("names a sleeve" in x for x in found)
+
+
+def test_neckline_edits_below_the_outline_threshold_are_dropped() -> None:
+    """On sampled tops, all neckline edits are offered: make_edits keeps exactly
+    those whose torso outline moves at least OUTLINE_MIN_CM."""
+    dropped = kept = 0
+    for d, source in _sampled(40, 3, tops=True):
+        moved = {}
+        for m in edits.applicable(d):
+            if m.rule.endswith("neckline"):
+                try:
+                    moved[m] = check_edits.outline_change(source, build(edits.apply(d, m)))
+                except GarmentError:
+                    continue
+        if not moved:
+            continue
+        allowed = [edits.apply(d, m) for m in moved]
+
+        def only_necklines(values: dict, body: object = None, allowed: list = allowed) -> object:
+            if values not in allowed:
+                raise GarmentError("rejected: not a neckline edit")
+            return build(values, body)
+
+        visible = {m for m, cm in moved.items() if cm >= check_edits.OUTLINE_MIN_CM}
+        try:
+            pairs = edits.make_edits(d, 0, len(moved), build=only_necklines, source_pattern=source)
+        except EditError as err:
+            pairs = []
+            assert any(why.startswith("not visible") for _, why in err.reasons)
+        assert {p.modification for p in pairs} == visible
+        kept += len(visible)
+        dropped += len(moved) - len(visible)
+        if dropped and kept > 10:
+            break
+    assert kept > 10 and dropped >= 1
+
+
+def test_rule_weights_cap_the_family_shares() -> None:
+    designs = [SPACE.to_values(d) for d in sample_many_designs(1500, 11)]
+    weights = edits.rule_weights(designs)
+    for rule, w in edits.RULE_WEIGHTS.items():
+        assert weights[rule] == pytest.approx(w, rel=0.35), rule
+    # the first choice of the weighted order, on the design level
+    first = Counter()
+    for i, d in enumerate(designs):
+        mods = edits.applicable(d)
+        if mods:
+            first[edits._order(mods, random.Random(i))[0][0].rule] += 1
+    total = sum(first.values())
+    assert max(first.values()) / total <= 0.12, first.most_common(3)
+    # and built: make_edit on sampled garments
+    counts = Counter()
+    for i, (d, p) in enumerate(_sampled(150, 5)):
+        try:
+            counts[edits.make_edit(d, i, source_pattern=p).rule] += 1
+        except EditError:
+            pass
+    assert max(counts.values()) / sum(counts.values()) <= 0.20, counts.most_common(3)
+
+
+def sample_many_designs(n: int, seed: int) -> list[dict]:
+    from aipparel.garments import sample_many
+
+    return sample_many(SPACE, n, seed)
+
+
+def test_make_edits_gives_k_distinct_pairs() -> None:
+    for i, (d, p) in enumerate(_sampled(6, 21)):
+        pairs = edits.make_edits(d, i, 3, source_pattern=p)
+        rules = {m.rule for m in edits.applicable(d)}
+        assert len(pairs) == min(3, len(pairs)) and len(pairs) >= min(2, len(rules))
+        assert len({x.modification for x in pairs}) == len(pairs)
+        if len(rules) >= 3:
+            assert len({x.rule for x in pairs}) == len(pairs)
+        for x in pairs:
+            assert x.edited == edits.apply(d, x.modification)
+            assert differences(p, x.pattern)
+            assert not [f for f in validate(x.pattern) if f.severity == "error"]
+            assert check_edits.check_edit(p, x.pattern, x.rule, x.forward, x.reverse) == []
+        again = edits.make_edits(copy.deepcopy(d), i, 3, source_pattern=p)
+        assert [(x.modification, x.forward, x.reverse) for x in again] == [
+            (x.modification, x.forward, x.reverse) for x in pairs
+        ]
+        first = edits.make_edit(d, i, source_pattern=p)
+        assert (first.modification, first.forward) == (pairs[0].modification, pairs[0].forward)
+    with pytest.raises(ValueError):
+        edits.make_edits(design(FITTED_TOP), 0, 0)
+
+
+def test_check_edit_flags_wrong_instructions() -> None:
+    d = design({**FITTED_TOP, "sleeve.length": 0.4})
+    src, dst, m = _pair(d, "sleeve_length: longer")
+    ms, mt = (
+        np.mean([s.length_cm for s in x.sleeves.values() if s])
+        for x in (measure(src), measure(dst))
+    )
+    cm, pct = round(mt - ms), round((mt / ms - 1) * 100)
+    right = (f"Make the sleeves about {cm} cm longer.", f"Make the sleeves about {cm} cm shorter.")
+    assert check_edits.check_edit(src, dst, m.rule, *right) == []
+    check = check_edits.check_edit
+    assert check(src, dst, m.rule, "Make the sleeves shorter.", right[1])  # wrong direction
+    assert check(src, dst, m.rule, f"Make the sleeves about {cm + 10} cm longer.", right[1])
+    assert not check(src, dst, m.rule, f"Make the sleeves about {pct}% longer.", right[1])
+    assert check(src, dst, m.rule, f"Make the sleeves about {pct + 20}% longer.", right[1])
+    band = check_edits.band(measure(dst).sleeves["right"].fraction, edits.MEASURED_SLEEVE_LENGTHS)
+    wrong = "cap" if band != "cap" else "long"
+    assert not check(src, dst, m.rule, f"I'd prefer {band} sleeves.", right[1])
+    assert check(src, dst, m.rule, f"I'd prefer {wrong} sleeves.", right[1])
+    assert check(src, dst, m.rule, "Add a hood.", right[1])  # a part that did not change
+    assert check(src, dst, m.rule, "Remove the sleeves.", right[1])
+    # a neckline whose outline does not move
+    assert check(src, src, "front_neckline", "Change the round neckline to a V-neckline.", "x")
+
+
+def test_check_edit_agrees_with_sampled_pairs() -> None:
+    pairs = bad = 0
+    for i, (d, p) in enumerate(_sampled(60, 8)):
+        for x in edits.make_edits(d, i, 2, source_pattern=p):
+            pairs += 1
+            bad += bool(check_edits.check_edit(p, x.pattern, x.rule, x.forward, x.reverse))
+    assert pairs >= 100 and bad <= 0.01 * pairs

@@ -51,6 +51,30 @@ edit of the neckline, sleeves or cuffs changes every half that has shoulders,
 and applies only where those halves agree (so that the reverse instruction
 really undoes it).
 
+Measured texts and visible edits
+--------------------------------
+Amounts and length words in the texts come from the built patterns
+(:func:`aipparel.data.measure.measure`), never from design parameters: a sleeve
+change is stated in cm and as the percentage of the measured sleeve length
+(shoulder point to sleeve end, cuff included), a skirt, trouser or top change
+as the cm its hem moves; cm are whole below 30 cm and to the nearest 5 cm
+above, percentages to the nearest 5%. Length words are the measured bands of
+the pattern they describe: ``MEASURED_SLEEVE_LENGTHS`` of ``Sleeve.fraction``
+(defined here while ``aipparel.data.rules`` lacks it), ``SKIRT_LENGTHS`` of
+``Measures.bottom_length``; trousers are "shorts" when measured short or
+knee-length. Without patterns (:func:`instructions` called on designs alone)
+the texts leave amounts and length words out.
+
+An edit is made only where it shows as its text says
+(``aipparel.data.check_edits``): a length must move at least ``LENGTH_MIN_CM``
+(2 cm) the stated way; a neckline edit must move the torso outline (symmetric
+Hausdorff distance of the world outlines) at least ``OUTLINE_MIN_CM`` (2 cm,
+chosen from the distribution, see there); a symmetry edit names every category
+in which the built asymmetric top's left half differs from its mirrored right
+half (strap, front and back neckline, armhole, bodice, sleeve presence, sleeve
+length in cm, cuff, sleeve shape), in both directions, and is not made where
+the built halves look alike.
+
 Instructions come from templates: rule-specific verb phrases and noun phrases
 (the part names of ``aipparel.data.rules``: "V-neckline", "band cuffs",
 "circle skirt" ...) inside imperative, polite, first-person and wish frames
@@ -69,22 +93,27 @@ API
     ``modification.params``. Raises :class:`EditError` where it does not apply.
 ``apply(design, modification) -> dict``
     The edited design in the values form (complete, inside the design space).
-``instructions(design, modification, rng) -> (forward, reverse)``
-    The two instruction sentences.
-``make_edit(design, rng, body=None, build=build, source_pattern=None) -> EditPair``
-    Tries the applicable modifications in a seeded random order (rules in a
-    shuffled order, so each applicable rule is as likely as any other; the
-    modifications of a rule shuffled within it) until the edited design builds
-    and ``aipparel.pattern.validate`` finds no error (the package's builder
-    validates its patterns itself, so only another ``build`` is validated
-    again). Given the design's own ``source_pattern``, it also skips edits
-    that leave the pattern unchanged. Raises :class:`EditError` naming each
+``instructions(design, modification, rng, *, source_pattern=None, edited_pattern=None, body=None)``
+    The two instruction sentences (forward, reverse); measured with both patterns.
+``make_edits(design, rng, k, body=None, build=build, source_pattern=None) -> list[EditPair]``
+    Up to ``k`` pairs with distinct modifications, of distinct rules where the
+    design has enough. Rules come in a seeded *weighted* random order
+    (``RULE_WEIGHTS``: the inverse of how often a rule applies over the design
+    space, so that no family takes much more than its share: on 2,000 sampled
+    garments none exceeds 8%), the modifications of a rule shuffled within it;
+    a modification gives a pair when the edited design builds, validates
+    (``aipparel.pattern.validate``; the package's builder validates its
+    patterns itself, so only another ``build`` is validated again), changes
+    the source pattern and shows as its text says (above). The source pattern
+    is built here when not given. Raises :class:`EditError` naming each
     attempt's reason when none works.
+``make_edit(design, rng, body=None, build=build, source_pattern=None) -> EditPair``
+    ``make_edits`` with ``k=1``.
 ``rule_counts(designs, seed=0, body=None, build=build) -> dict[str, int]``
     How often ``make_edit`` picks each rule over ``designs`` (design ``i`` uses
     the seed ``seed * 1_000_003 + i``); designs that get no pair count under
     ``"unpaired"``. ``applicable_counts(designs)`` counts, per rule, the designs
-    it applies to.
+    it applies to; ``rule_weights(designs)`` turns that into ``RULE_WEIGHTS``.
 
 ``rng`` is an ``int`` seed, a ``random.Random`` or a numpy ``Generator`` (the
 last two advanced in place); the same seed gives the same pair and text.
@@ -100,6 +129,7 @@ from typing import Any
 
 import numpy as np
 
+from aipparel.data.measure import Measures, Sleeve, measure
 from aipparel.data.rules import (
     BACKS,
     CUFFS,
@@ -107,7 +137,6 @@ from aipparel.data.rules import (
     PANTS_LENGTHS,
     SKIRT_LENGTHS,
     SKIRT_NOUNS,
-    SLEEVE_LENGTHS,
     SLIT,
     WIDE_BAND,
     band,
@@ -119,9 +148,11 @@ from aipparel.pattern import Pattern, differences, validate
 
 __all__ = [
     "LENGTH_STEP",
+    "MEASURED_SLEEVE_LENGTHS",
     "MIN_SHARE",
     "MODIFICATIONS",
     "RULES",
+    "RULE_WEIGHTS",
     "EditError",
     "EditPair",
     "Modification",
@@ -131,14 +162,58 @@ __all__ = [
     "changes",
     "instructions",
     "make_edit",
+    "make_edits",
     "rule_counts",
+    "rule_weights",
 ]
+
+try:  # measured sleeve bands; rules.py may define them (captions use the same)
+    from aipparel.data.rules import MEASURED_SLEEVE_LENGTHS  # type: ignore[attr-defined]
+except ImportError:
+    #: sleeve length words on ``Sleeve.fraction`` (measured length incl. cuff / arm)
+    MEASURED_SLEEVE_LENGTHS: tuple[tuple[float, str], ...] = (
+        (0.38, "cap"),
+        (0.53, "short"),
+        (0.68, "elbow-length"),
+        (0.86, "three-quarter"),
+        (float("inf"), "long"),
+    )
 
 LENGTH_STEP = 0.5  # lengths change by 50% of the garment's length, up or down
 MIN_SHARE = 0.5  # a clipped length change must keep this share of the intended one
 SLIT_ADDED = 0.4  # pencil-skirt slit depth when a slit is added (fraction of the length)
 PANEL_STEP = 2  # panels added to / removed from a paneled skirt
 DIGITS = 4  # edited continuous values are rounded to this many decimals
+
+#: How likely :func:`make_edits` tries a rule first: a rule's chance is its weight
+#: over the sum of the weights of the rules that apply to the design. The weights
+#: are the inverse of how often a rule applies over the design space:
+#: ``rule_weights(sample_many(DesignSpace.default(), 4000, 2024))`` (3,636 of the
+#: 4,000 sampled designs have a modification; waistband applies to all of them,
+#: pants_length to 9.4%), to two decimals. With equal weights waistband took
+#: 19.7% of the first choices and skirt_length 13.7%; with these no rule takes
+#: more than 7.6% (skirt_length).
+RULE_WEIGHTS: dict[str, float] = {
+    "sleeve_length": 4.09,
+    "pants_length": 10.60,
+    "skirt_length": 1.47,
+    "top_length": 2.60,
+    "front_neckline": 2.20,
+    "back_neckline": 2.24,
+    "collar": 2.11,
+    "hood": 1.83,
+    "symmetry": 2.90,
+    "sleeves": 1.53,
+    "strapless": 3.31,
+    "sleeve_cuff": 4.26,
+    "pants_cuff": 10.60,
+    "waistband": 1.00,
+    "godet_inserts": 10.18,
+    "slit": 9.96,
+    "hem_cutout": 5.17,
+    "tiers": 10.07,
+    "skirt_panels": 10.51,
+}
 
 SHAPES = tuple(NECKLINES)  # the seven neckline shapes, in GarmentCode's order
 CUFF_TYPES = tuple(CUFFS)
@@ -299,6 +374,24 @@ class _Say:
     wishes: tuple[str, ...] = ()
 
 
+@dataclass(frozen=True)
+class _Measured:
+    """What the built patterns say, for the texts: the source's and the edited
+    pattern's :class:`Measures` (None where not built) and, for the symmetry
+    rule, the half differences of the asymmetric one of the two."""
+
+    before: Measures | None = None
+    after: Measures | None = None
+    halves: Mapping[str, float] | None = None
+
+    def of(self, f: Mapping, b: Mapping) -> Measures | None:
+        """The measures of design ``f``: the source's when ``f`` is ``b``."""
+        return self.before if f is b else self.after
+
+
+_UNMEASURED = _Measured()
+
+
 _ACTION_FRAMES = (
     "{X}.",
     "{X}, please.",
@@ -428,9 +521,12 @@ def _skirt_nouns(f: Mapping) -> tuple[str, ...]:
     return (*SKIRT_NOUNS[bottom][1][:1], "skirt")
 
 
-def _pants_noun(f: Mapping) -> tuple[str, ...]:
-    word = band(f["pants.length"], PANTS_LENGTHS)
-    return ("shorts",) if word in ("short", "knee-length") else ("trousers", "pants")
+def _pants_noun(m: Measures | None) -> tuple[str, ...]:
+    """ "shorts" for measured short or knee-length trousers, else trousers / pants."""
+    if m is not None and m.bottom_length is not None:
+        if band(m.bottom_length, PANTS_LENGTHS) in ("short", "knee-length"):
+            return ("shorts",)
+    return ("trousers", "pants")
 
 
 _SLEEVE_BANDS = {
@@ -442,32 +538,57 @@ _SLEEVE_BANDS = {
 }
 
 
-def _sleeve_band(f: Mapping) -> str | None:
-    """The sleeves' length words ("short sleeves") if all sleeves share them."""
-    sides = _sleeved_sides(f)
-    words = {band(f[p + "sleeve.length"], SLEEVE_LENGTHS) for p in sides}
+def _sleeve_list(m: Measures | None) -> list[Sleeve]:
+    return [] if m is None else [s for s in m.sleeves.values() if s is not None]
+
+
+def _sleeve_band(m: Measures | None) -> str | None:
+    """The measured sleeves' length words ("short sleeves"; ``MEASURED_SLEEVE_LENGTHS``
+    of ``Sleeve.fraction``) if all sleeves share them; None unmeasured."""
+    sleeves = _sleeve_list(m)
+    words = {band(s.fraction, MEASURED_SLEEVE_LENGTHS) for s in sleeves}
     if len(words) != 1:
         return None
     phrase = _SLEEVE_BANDS[words.pop()]
-    return phrase if _n_sleeves(f) > 1 else phrase.replace("sleeves", "sleeve")
+    return phrase if len(sleeves) > 1 else phrase.replace("sleeves", "sleeve")
 
 
-def _length_say(nouns: tuple[str, ...], longer: bool, pct: int, bands: tuple) -> _Say:
+def _about_cm(cm: float) -> str:
+    """A length change in words: whole cm below 30 cm, else to the nearest 5 cm."""
+    cm = abs(cm)
+    n = round(cm) if cm < 30 else 5 * round(cm / 5)
+    return f"about {max(n, 1)} cm"
+
+
+def _about_pct(before: float, after: float) -> str | None:
+    """A relative change to the nearest 5%, or None (under 5%, or no base)."""
+    if before <= 0:
+        return None
+    n = 5 * round(abs(after / before - 1) * 20)
+    return f"about {n}%" if n >= 5 else None
+
+
+def _length_say(nouns: tuple[str, ...], longer: bool, amounts: list[str], bands: tuple) -> _Say:
     """Verb and noun phrases for a length change of the part called ``nouns``.
 
-    ``bands``: (words before, words after) naming the length class, or empty.
+    ``amounts``: measured sizes of the change ("about 8 cm", "about 15%"), may be
+    empty; ``bands``: (words before, words after) naming the length class, or empty.
     """
     comp = "longer" if longer else "shorter"
     actions, wishes = [], []
     for noun in nouns:
         the = f"the {noun}"
-        actions += [f"make {the} {comp}", f"make {the} about {pct}% {comp}"]
+        actions.append(f"make {the} {comp}")
+        actions += [f"make {the} {x} {comp}" for x in amounts]
         if longer:
             actions += [f"lengthen {the}", f"add length to {the}", f"extend {the}"]
+            actions += [f"lengthen {the} by {x}" for x in amounts if x.endswith("cm")]
         else:
             actions += [f"shorten {the}", f"cut {the} shorter", f"take up the hem of {the}"]
+            actions += [f"shorten {the} by {x}" for x in amounts if x.endswith("cm")]
         wish = f"{comp} {noun}" if _plural(noun) else f"a {comp} {noun}"
-        wishes += [wish, f"{wish}, about {pct}% {comp} than now"]
+        wishes.append(wish)
+        wishes += [f"{wish}, {x} {comp} than now" for x in amounts]
     if bands:
         before, after = bands
         actions.append(f"turn the {before} into {after if _plural(after) else _a(after)}")
@@ -475,51 +596,95 @@ def _length_say(nouns: tuple[str, ...], longer: bool, pct: int, bands: tuple) ->
     return _Say(tuple(actions), tuple(wishes))
 
 
-def _pct(before: float, after: float) -> int:
-    change = abs(after / before - 1) * 100 if before else 50
-    return max(5, int(round(change / 5) * 5))
+def _mean(values: list[float]) -> float | None:
+    return sum(values) / len(values) if values else None
 
 
-def _sleeve_length_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]:
-    p = _sleeved_sides(b)[0] + "sleeve.length"
+def _sleeve_cm(m: Measures | None) -> float | None:
+    """The mean measured sleeve length (cm, cuff included) of a pattern's sleeves."""
+    return _mean([s.length_cm for s in _sleeve_list(m)])
+
+
+def _part_cm(rule: str, m: Measures | None) -> float | None:
+    """A length of the part a length rule changes, in cm, growing with the part:
+    the sleeve length, or minus the hem height of the bottom or the top."""
+    if m is None:
+        return None
+    if rule == "sleeve_length":
+        return _sleeve_cm(m)
+    if rule in ("skirt_length", "pants_length"):
+        return None if m.bottom_hem_y is None else -m.bottom_hem_y
+    return None if m.top_hem_y is None else -m.top_hem_y
+
+
+def _amounts(rule: str, g: _Measured, reverse: bool = False) -> list[str]:
+    """The measured size of a length change ("about 8 cm", for sleeves also
+    "about 15%"), source to edited (``reverse``: edited to source)."""
+    x, y = _part_cm(rule, g.before), _part_cm(rule, g.after)
+    if x is None or y is None:
+        return []
+    if reverse:
+        x, y = y, x
+    out = [_about_cm(y - x)]
+    if rule == "sleeve_length":
+        pct = _about_pct(x, y)
+        out += [pct] if pct else []
+    return out
+
+
+def _bands(words: tuple[str | None, str | None]) -> tuple:
+    return words if None not in words and words[0] != words[1] else ()
+
+
+def _sleeve_length_say(
+    b: Mapping, a: Mapping, m: Modification, g: _Measured = _UNMEASURED
+) -> tuple[_Say, _Say]:
     noun = ("sleeves",) if _n_sleeves(b) > 1 else ("sleeve",)
-    fwd_pct = _pct(b[p], a[p])
-    rev_pct = _pct(a[p], b[p])
-    bands = (_sleeve_band(b), _sleeve_band(a))
-    bands = bands if None not in bands and bands[0] != bands[1] else ()
+    bands = _bands((_sleeve_band(g.before), _sleeve_band(g.after)))
     longer = m.change == "longer"
     return (
-        _length_say(noun, longer, fwd_pct, bands),
-        _length_say(noun, not longer, rev_pct, bands[::-1]),
+        _length_say(noun, longer, _amounts(m.rule, g), bands),
+        _length_say(noun, not longer, _amounts(m.rule, g, True), bands[::-1]),
     )
 
 
-def _pants_length_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]:
+def _pants_length_say(
+    b: Mapping, a: Mapping, m: Modification, g: _Measured = _UNMEASURED
+) -> tuple[_Say, _Say]:
     longer = m.change == "longer"
-    fwd = _length_say(_pants_noun(b), longer, _pct(b["pants.length"], a["pants.length"]), ())
-    rev = _length_say(_pants_noun(a), not longer, _pct(a["pants.length"], b["pants.length"]), ())
+    fwd = _length_say(_pants_noun(g.before), longer, _amounts(m.rule, g), ())
+    rev = _length_say(_pants_noun(g.after), not longer, _amounts(m.rule, g, True), ())
     return fwd, rev
 
 
-def _skirt_length_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]:
-    path = _skirt_length_path(b)
-    lb, la = _skirt_cm(b, path, b[path]), _skirt_cm(a, path, a[path])
-    wb, wa = band(b[path], SKIRT_LENGTHS), band(a[path], SKIRT_LENGTHS)
+def _measured_band(m: Measures | None, table: tuple, top: bool = False) -> str | None:
+    value = None if m is None else m.top_length if top else m.bottom_length
+    return None if value is None else band(value, table)
+
+
+def _skirt_length_say(
+    b: Mapping, a: Mapping, m: Modification, g: _Measured = _UNMEASURED
+) -> tuple[_Say, _Say]:
     nouns = _skirt_nouns(b)
-    bands = (f"{wb} {nouns[0]}", f"{wa} {nouns[0]}") if wb != wa else ()
+    words = _bands(
+        (_measured_band(g.before, SKIRT_LENGTHS), _measured_band(g.after, SKIRT_LENGTHS))
+    )
+    bands = tuple(f"{w} {nouns[0]}" for w in words)
     longer = m.change == "longer"
     return (
-        _length_say(nouns, longer, _pct(lb, la), bands),
-        _length_say(nouns, not longer, _pct(la, lb), bands[::-1]),
+        _length_say(nouns, longer, _amounts(m.rule, g), bands),
+        _length_say(nouns, not longer, _amounts(m.rule, g, True), bands[::-1]),
     )
 
 
-def _top_length_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]:
+def _top_length_say(
+    b: Mapping, a: Mapping, m: Modification, g: _Measured = _UNMEASURED
+) -> tuple[_Say, _Say]:
     nouns = ("bodice", "top part") if b["meta.bottom"] else ("shirt", "top")
     longer = m.change == "longer"
     return (
-        _length_say(nouns, longer, _pct(b["shirt.length"], a["shirt.length"]), ()),
-        _length_say(nouns, not longer, _pct(a["shirt.length"], b["shirt.length"]), ()),
+        _length_say(nouns, longer, _amounts(m.rule, g), ()),
+        _length_say(nouns, not longer, _amounts(m.rule, g, True), ()),
     )
 
 
@@ -627,7 +792,9 @@ def _component_say(b: Mapping, a: Mapping) -> _Say:
     return _Say(tuple(actions), tuple(wishes))
 
 
-def _collar_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]:
+def _collar_say(
+    b: Mapping, a: Mapping, m: Modification, g: _Measured = _UNMEASURED
+) -> tuple[_Say, _Say]:
     if m.change.startswith("lapel "):
         up = _Say(
             (
@@ -722,71 +889,165 @@ def _symmetry_changes(f: Mapping, m: Modification) -> dict | str:
     return {k: v for k, v in out.items() if f[k] != v}
 
 
-def _left_difference(f: Mapping) -> _Say:
-    """How an asymmetric top's left half differs, as an edit of a symmetric top."""
-    if _fitted(f) and f["left.shirt.strapless"] and not f["shirt.strapless"]:
-        if not f["sleeve.sleeveless"]:  # the left sleeve goes with the strap
-            return _Say(
-                (
-                    "remove the left shoulder strap and the left sleeve",
-                    "make it a one-shoulder top with a single sleeve on the right",
-                    "drop the strap and the sleeve on the left side",
-                ),
-                ("a one-shoulder cut with one sleeve", "only the right strap and sleeve"),
-            )
-        return _Say(
-            (
-                "remove the left shoulder strap",
-                "make it a one-shoulder top",
-                "drop the strap on the left side",
-            ),
-            ("a one-shoulder cut", "only the right shoulder strap"),
-        )
-    if f["left.sleeve.sleeveless"] and not f["sleeve.sleeveless"]:
-        return _Say(
-            ("remove the left sleeve", "keep only the right sleeve", "take off the left sleeve"),
-            ("a single sleeve on the right", "only one sleeve"),
-        )
-    if not f["left.sleeve.sleeveless"] and f["sleeve.sleeveless"]:
-        return _Say(
-            ("add a sleeve on the left side only", "give only the left half a sleeve"),
-            ("a single sleeve on the left",),
-        )
-    if f["left.collar.f_collar"] != f["collar.f_collar"]:
-        left = NECKLINES[f["left.collar.f_collar"]][0]
-        right = NECKLINES[f["collar.f_collar"]][0]
-        return _Say(
-            (
-                f"cut the left half of the neckline as {_a(left)} and keep the right {right}",
-                f"make the top asymmetric with {_a(left)} on the left side",
-            ),
-            (f"{_a(left)} on the left and {_a(right)} on the right",),
-        )
-    return _Say(
-        (
-            "make the left half different from the right",
-            "make the top asymmetric",
-            "cut the left half differently from the right",
-        ),
-        ("an asymmetric top", "mismatched left and right halves"),
-    )
-
-
-_SYMMETRIC = _Say(
-    (
-        "make the top symmetric",
-        "make the left half match the right half",
-        "mirror the right half onto the left",
-        "make both halves of the top the same",
-    ),
-    ("a symmetric top", "matching left and right halves"),
+_NECK_SHAPE = ("collar.width", "collar.fc_angle", "collar.f_bezier_x", "collar.f_bezier_y")
+_BACK_SHAPE = ("collar.width", "collar.bc_angle", "collar.b_bezier_x", "collar.b_bezier_y")
+_SLEEVE_SHAPE = (
+    "sleeve.connecting_width",
+    "sleeve.end_width",
+    "sleeve.sleeve_angle",
+    "sleeve.opening_dir_mix",
+    "sleeve.standing_shoulder",
+    "sleeve.connect_ruffle",
+    "sleeve.smoothing_coeff",
 )
 
 
-def _symmetry_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]:
-    if m.change == "asymmetric -> symmetric":
-        return _SYMMETRIC, _left_difference(b)
-    return _left_difference(a), _SYMMETRIC
+def _differs(f: Mapping, name: str, rel: float = 0.02) -> bool:
+    """Whether the right and left values of ``name`` differ (numbers by more than
+    ``rel`` of the parameter's range)."""
+    x, y = f[name], f[_LEFT + name]
+    if isinstance(x, bool) or not isinstance(x, int | float) or not isinstance(y, int | float):
+        return x != y
+    lo, hi = _space()[_LEFT + name].range
+    return abs(x - y) > rel * (hi - lo)
+
+
+def _design_halves(f: Mapping) -> dict[str, float]:
+    """The categories of ``check_edits.half_differences`` read from an asymmetric
+    design, for texts of designs that are not built."""
+    out: dict[str, float] = {}
+    fitted = _fitted(f)
+    strap = {p: not (fitted and f[p + "shirt.strapless"]) for p in ("", _LEFT)}
+    if strap[""] != strap[_LEFT]:
+        out["strap"] = 1.0 if strap[""] else -1.0
+    sleeve = {p: strap[p] and not f[p + "sleeve.sleeveless"] for p in ("", _LEFT)}
+    if sleeve[""] != sleeve[_LEFT]:
+        out["sleeve"] = 1.0 if sleeve[""] else -1.0
+    if "strap" not in out:
+        if any(_differs(f, n) for n in ("collar.f_collar", *_NECK_SHAPE)):
+            out["neckline"] = 1.0
+        if any(_differs(f, n) for n in ("collar.b_collar", *_BACK_SHAPE)):
+            out["back neckline"] = 1.0
+        if not sleeve[""] and not sleeve[_LEFT] and _differs(f, "sleeve.armhole_shape"):
+            out["armhole"] = 1.0
+        if not fitted and (_differs(f, "shirt.width") or _differs(f, "shirt.flare")):
+            out["bodice"] = 1.0
+    if sleeve[""] and sleeve[_LEFT]:
+        if _differs(f, "sleeve.length", 0.05):
+            out["sleeve length"] = f[_LEFT + "sleeve.length"] - f["sleeve.length"]
+        if _differs(f, "sleeve.cuff.type"):
+            cuffs = f["sleeve.cuff.type"], f[_LEFT + "sleeve.cuff.type"]
+            out["cuff"] = 0.0 if None not in cuffs else 1.0 if cuffs[0] else -1.0
+        if "sleeve length" not in out and any(_differs(f, n) for n in _SLEEVE_SHAPE):
+            out["sleeve shape"] = 1.0
+    return out
+
+
+def _wider(f: Mapping, name: str, to_left: bool) -> str | None:
+    """ "wider" / "narrower": how the left value of ``name`` becomes (``to_left``: the
+    left's own from the right's; else the right's from the left's)."""
+    if not _differs(f, name):
+        return None
+    x, y = f[name], f[_LEFT + name]
+    grows = y > x if to_left else x > y
+    return "wider" if grows else "narrower"
+
+
+def _half_clauses(
+    f: Mapping, halves: Mapping[str, float], to_left: bool, m: Measures | None
+) -> list[str]:
+    """One verb phrase per category of ``halves`` (the left/right differences of
+    the asymmetric design ``f``): how the left half of a symmetric top becomes
+    ``f``'s left half (``to_left``), or how ``f``'s left half becomes a copy of
+    its right half. ``m``: the measures of the pattern that has the sleeve
+    where only one half has one."""
+    out = []
+    src, dst = ("", _LEFT) if to_left else (_LEFT, "")
+    for cat in ("strap", "sleeve"):
+        if cat not in halves:
+            continue
+        gains = (halves[cat] > 0) != to_left  # the left half gets the part
+        if cat == "strap":
+            out.append("add a left shoulder strap" if gains else "remove the left shoulder strap")
+        elif gains:
+            words = _sleeve_band(m)
+            what = words.replace("sleeves", "sleeve") if words else "sleeve"
+            out.append(f"add {_a(what)} on the left")
+        else:
+            out.append("remove the left sleeve")
+    for cat, key, table, place in (
+        ("neckline", "collar.f_collar", NECKLINES, "front"),
+        ("back neckline", "collar.b_collar", BACKS, "back"),
+    ):
+        if cat not in halves:
+            continue
+        if f[key] != f[_LEFT + key]:
+            phrase = table[f[dst + key]][1][0]
+            out.append(f"give the left {place} {_a(phrase)}")
+        else:
+            wider = _wider(f, "collar.width", to_left)
+            what = "neckline" if place == "front" else "back neckline"
+            out.append(f"make the left {what} {wider}" if wider else f"reshape the left {what}")
+    if "armhole" in halves:
+        out.append("reshape the left armhole")
+    if "bodice" in halves:
+        wider = None if _fitted(f) else _wider(f, "shirt.width", to_left)
+        out.append(
+            f"make the left side of the bodice {wider}"
+            if wider
+            else "recut the left side of the bodice"
+        )
+    if "sleeve length" in halves:
+        dl = halves["sleeve length"] if to_left else -halves["sleeve length"]
+        comp = "longer" if dl > 0 else "shorter"
+        amount = f" {_about_cm(dl)}" if m is not None else ""
+        out.append(f"make the left sleeve{amount} {comp}")
+    if "cuff" in halves:
+        cuff = f[dst + "sleeve.cuff.type"]
+        one = CUFFS[cuff][0][:-1] if cuff else None  # "band cuff"
+        if cuff is None:
+            out.append("remove the cuff from the left sleeve")
+        elif halves["cuff"] == 0.0:
+            out.append(f"change the left cuff to {_a(one)}")
+        else:
+            out.append(f"add {_a(one)} to the left sleeve")
+    if "sleeve shape" in halves:
+        out.append("reshape the left sleeve")
+    return out
+
+
+_TO_SYMMETRIC = (
+    "make the top symmetric",
+    "make the left half match the right half",
+    "mirror the right half onto the left",
+)
+_TO_ASYMMETRIC = (
+    "make the top asymmetric",
+    "change only the left half",
+    "make the left half differ from the right",
+)
+
+
+def _halves_say(intros: tuple[str, ...], clauses: list[str]) -> _Say:
+    """The intros followed by every clause: "make the top symmetric: remove the
+    left sleeve and give the left front a V-neckline"."""
+    if not clauses:
+        return _Say(intros)
+    body = _join(clauses)
+    return _Say(tuple(f"{i}: {body}" for i in intros))
+
+
+def _symmetry_say(
+    b: Mapping, a: Mapping, m: Modification, g: _Measured = _UNMEASURED
+) -> tuple[_Say, _Say]:
+    to_sym = m.change == "asymmetric -> symmetric"
+    asym = b if to_sym else a
+    halves = g.halves if g.halves is not None else _design_halves(asym)
+    # the pattern whose sleeve a one-sided sleeve is: the asymmetric one
+    ms = g.before if to_sym else g.after
+    sym_say = _halves_say(_TO_SYMMETRIC, _half_clauses(asym, halves, False, ms))
+    asym_say = _halves_say(_TO_ASYMMETRIC, _half_clauses(asym, halves, True, ms))
+    return (sym_say, asym_say) if to_sym else (asym_say, sym_say)
 
 
 # --- rules: sleeves, strapless, cuffs ---------------------------------------------
@@ -805,25 +1066,28 @@ def _sleeves_changes(f: Mapping, m: Modification) -> dict | str:
     return {p + "sleeve.sleeveless": not adding for p in sides}
 
 
-def _sleeve_extras(f: Mapping) -> str:
-    """ " with band cuffs" when the sleeves have cuffs, else ""."""
+def _sleeve_extras(f: Mapping, m: Measures | None) -> str:
+    """ " with band cuffs" when the sleeves have cuffs (in the design and, where
+    measured, in the pattern), else ""."""
     sides = _sleeved_sides(f)
     cuff = _common(f, sides, "sleeve.cuff.type") if sides else None
+    if m is not None and not all(s.cuff for s in _sleeve_list(m)):
+        cuff = None
     return f" with {CUFFS[cuff][1][0]}" if cuff not in (None, _MIXED) else ""
 
 
-def _sleeves_phrase(f: Mapping) -> str:
-    """The sleeves of ``f`` as a noun phrase: "long sleeves with band cuffs", "a
-    short sleeve" (one sleeve)."""
-    what = _sleeve_band(f) or "sleeves"
+def _sleeves_phrase(f: Mapping, m: Measures | None) -> str:
+    """The sleeves of ``f`` (measured as ``m``) as a noun phrase: "long sleeves
+    with band cuffs", "a short sleeve" (one sleeve); no length word unmeasured."""
+    what = _sleeve_band(m) or "sleeves"
     if _n_sleeves(f) == 1:
         what = _a(what.replace("sleeves", "sleeve"))
-    return what + _sleeve_extras(f)
+    return what + _sleeve_extras(f, m)
 
 
-def _add_sleeves_say(f: Mapping) -> _Say:
+def _add_sleeves_say(f: Mapping, m: Measures | None) -> _Say:
     """Sleeves (as ``f`` has them) added to the sleeveless version of ``f``."""
-    what = _sleeves_phrase(f)
+    what = _sleeves_phrase(f, m)
     return _Say(
         (f"add {what}", f"give it {what}", f"attach {what} at the armholes", f"put {what} on it"),
         (what, f"{what} instead of a sleeveless cut"),
@@ -845,10 +1109,12 @@ def _remove_sleeves_say(f: Mapping) -> _Say:
     )
 
 
-def _sleeves_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]:
+def _sleeves_say(
+    b: Mapping, a: Mapping, m: Modification, g: _Measured = _UNMEASURED
+) -> tuple[_Say, _Say]:
     if m.change == "sleeveless -> sleeves":
-        return _add_sleeves_say(a), _remove_sleeves_say(a)
-    return _remove_sleeves_say(b), _add_sleeves_say(b)
+        return _add_sleeves_say(a, g.after), _remove_sleeves_say(a)
+    return _remove_sleeves_say(b), _add_sleeves_say(b, g.before)
 
 
 def _strapless_changes(f: Mapping, m: Modification) -> dict | str:
@@ -866,25 +1132,28 @@ def _join(items: list[str]) -> str:
     return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
 
-def _strap_extras(f: Mapping, article: bool = True) -> list[str]:
+def _strap_extras(f: Mapping, ms: Measures | None, article: bool = True) -> list[str]:
     """What a strapped fitted top ``f`` has above the bust: its neckline or collar,
     and its sleeves (["a V-neckline", "short sleeves"])."""
     key = _collar_key(f, f["collar.component.style"])
     first = _COLLARS[key][0] if key else NECKLINES[f["collar.f_collar"]][0]
     parts = [_a(first) if article else first]
     if not f["sleeve.sleeveless"]:
-        parts.append(_sleeves_phrase(f))
+        parts.append(_sleeves_phrase(f, ms))
     return parts
 
 
-def _strapless_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]:
-    strapped = b if m.change == "straps -> strapless" else a
-    extras = _join(_strap_extras(strapped))
+def _strapless_say(
+    b: Mapping, a: Mapping, m: Modification, g: _Measured = _UNMEASURED
+) -> tuple[_Say, _Say]:
+    off_first = m.change == "straps -> strapless"
+    strapped, ms = (b, g.before) if off_first else (a, g.after)
+    extras = _join(_strap_extras(strapped, ms))
     off = _Say(
         (
             "make the bodice strapless",
             "remove the shoulder straps",
-            f"make it strapless, dropping the {_join(_strap_extras(strapped, article=False))}",
+            f"make it strapless, dropping the {_join(_strap_extras(strapped, ms, article=False))}",
             "cut the top straight across the bust without straps",
         ),
         ("a strapless bodice", "a strapless top edge instead of shoulder straps"),
@@ -892,12 +1161,12 @@ def _strapless_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]
     on = _Say(
         (
             f"add shoulder straps with {extras}",
-            f"give the bodice {_join(['shoulder straps', *_strap_extras(strapped)])}",
+            f"give the bodice {_join(['shoulder straps', *_strap_extras(strapped, ms)])}",
             f"extend the bodice over the shoulders with {extras}",
         ),
         (f"shoulder straps with {extras}",),
     )
-    return (off, on) if m.change == "straps -> strapless" else (on, off)
+    return (off, on) if off_first else (on, off)
 
 
 def _sleeve_cuff_changes(f: Mapping, m: Modification) -> dict | str:
@@ -944,13 +1213,17 @@ def _cuff_say(m: Modification, where: tuple[str, ...]) -> tuple[_Say, _Say]:
     return (add, remove) if source == "None" else (remove, add)
 
 
-def _sleeve_cuff_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]:
+def _sleeve_cuff_say(
+    b: Mapping, a: Mapping, m: Modification, g: _Measured = _UNMEASURED
+) -> tuple[_Say, _Say]:
     where = ("the sleeves", "the sleeve ends") if _n_sleeves(b) > 1 else ("the sleeve",)
     return _cuff_say(m, where)
 
 
-def _pants_cuff_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]:
-    noun = _pants_noun(b)[0]
+def _pants_cuff_say(
+    b: Mapping, a: Mapping, m: Modification, g: _Measured = _UNMEASURED
+) -> tuple[_Say, _Say]:
+    noun = _pants_noun(g.before)[0]
     return _cuff_say(m, (f"the {noun}", "the leg hems"))
 
 
@@ -981,7 +1254,9 @@ def _band_place(f: Mapping) -> str:
     return f"top of the {'trousers' if f['meta.bottom'] == 'Pants' else 'skirt'}"
 
 
-def _waistband_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]:
+def _waistband_say(
+    b: Mapping, a: Mapping, m: Modification, g: _Measured = _UNMEASURED
+) -> tuple[_Say, _Say]:
     def say(x: Mapping, y: Mapping) -> _Say:
         if x["meta.wb"] is None:
             n = _band_phrase(y)
@@ -1016,7 +1291,9 @@ def _godet_changes(f: Mapping, m: Modification) -> dict | str:
     return {"godet-skirt.num_inserts": _space()["godet-skirt.num_inserts"].canonical(target)}
 
 
-def _godet_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]:
+def _godet_say(
+    b: Mapping, a: Mapping, m: Modification, g: _Measured = _UNMEASURED
+) -> tuple[_Say, _Say]:
     def say(n: int, k: int) -> _Say:
         d = abs(k - n)
         more = "increase" if k > n else "reduce"
@@ -1047,7 +1324,9 @@ def _slit_changes(f: Mapping, m: Modification) -> dict | str:
     return {path: 0.0} if has else f"no {side} slit"
 
 
-def _slit_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]:
+def _slit_say(
+    b: Mapping, a: Mapping, m: Modification, g: _Measured = _UNMEASURED
+) -> tuple[_Say, _Say]:
     side = m.change.split()[0]
     at = f"at the {side}" if side in ("front", "back") else f"on the {side} side"
     add = _Say(
@@ -1079,7 +1358,9 @@ def _cutout_changes(f: Mapping, m: Modification) -> dict | str:
     return {"flare-skirt.cut.add": adding}
 
 
-def _cutout_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]:
+def _cutout_say(
+    b: Mapping, a: Mapping, m: Modification, g: _Measured = _UNMEASURED
+) -> tuple[_Say, _Say]:
     add = _Say(
         ("add a cut-out at the hem", "cut a notch into the hem", "open the hem with a cut-out"),
         ("a cut-out at the hem", "a notched hem opening"),
@@ -1101,7 +1382,9 @@ def _step_changes(f: Mapping, m: Modification, bottom: str, path: str, step: int
     return {path: int(new)}
 
 
-def _tiers_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]:
+def _tiers_say(
+    b: Mapping, a: Mapping, m: Modification, g: _Measured = _UNMEASURED
+) -> tuple[_Say, _Say]:
     def say(n: int, k: int) -> _Say:
         verb = "add a tier to" if k > n else "remove one tier from"
         return _Say(
@@ -1117,7 +1400,9 @@ def _tiers_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]:
     return say(n, k), say(k, n)
 
 
-def _panels_say(b: Mapping, a: Mapping, m: Modification) -> tuple[_Say, _Say]:
+def _panels_say(
+    b: Mapping, a: Mapping, m: Modification, g: _Measured = _UNMEASURED
+) -> tuple[_Say, _Say]:
     def say(n: int, k: int) -> _Say:
         word = "more" if k > n else "fewer"
         return _Say(
@@ -1188,12 +1473,12 @@ _TABLE: dict[str, _Rule] = {
     ),
     "front_neckline": _Rule(
         lambda f, m: _neckline_changes(f, m, back=False),
-        lambda b, a, m: _neckline_say(b, a, m, back=False),
+        lambda b, a, m, g: _neckline_say(b, a, m, back=False),
         _mods("front_neckline", _pairs(SHAPES), _both_halves("collar.f_collar")),
     ),
     "back_neckline": _Rule(
         lambda f, m: _neckline_changes(f, m, back=True),
-        lambda b, a, m: _neckline_say(b, a, m, back=True),
+        lambda b, a, m, g: _neckline_say(b, a, m, back=True),
         _mods("back_neckline", _pairs(SHAPES), _both_halves("collar.b_collar")),
     ),
     "collar": _Rule(
@@ -1344,36 +1629,216 @@ def apply(design: Any, modification: Modification) -> dict:
     return _space().nest(_edited(_flat(design), modification))
 
 
-def _texts(b: Mapping, a: Mapping, m: Modification, rng: random.Random) -> tuple[str, str]:
-    fwd, rev = _TABLE[m.rule].say(b, a, m)
+def _texts(
+    b: Mapping, a: Mapping, m: Modification, rng: random.Random, g: _Measured = _UNMEASURED
+) -> tuple[str, str]:
+    fwd, rev = _TABLE[m.rule].say(b, a, m, g)
     return _sentence(fwd, rng), _sentence(rev, rng)
 
 
+def _measured(
+    m: Modification,
+    source: Pattern | None,
+    edited: Pattern | None,
+    body: Mapping | None,
+    before: Measures | None = None,
+) -> _Measured:
+    """The measures of the two patterns (and the halves for the symmetry rule)."""
+    if source is None or edited is None:
+        return _UNMEASURED
+    before = before if before is not None else measure(source, body)
+    after = measure(edited, body)
+    halves = None
+    if m.rule == "symmetry":
+        to_sym = m.change == "asymmetric -> symmetric"
+        halves = _ce().half_differences(source if to_sym else edited, before if to_sym else after)
+    return _Measured(before, after, halves)
+
+
 def instructions(
-    design: Any, modification: Modification, rng: int | random.Random | np.random.Generator = 0
+    design: Any,
+    modification: Modification,
+    rng: int | random.Random | np.random.Generator = 0,
+    *,
+    source_pattern: Pattern | None = None,
+    edited_pattern: Pattern | None = None,
+    body: Mapping | None = None,
 ) -> tuple[str, str]:
-    """The forward and reverse instruction of ``modification`` on ``design``."""
+    """The forward and reverse instruction of ``modification`` on ``design``.
+
+    With both patterns (the design's and the edited design's, built on ``body``)
+    amounts and length words are the measured ones; without them the texts
+    leave them out.
+    """
     f = _flat(design)
-    return _texts(f, _edited(f, modification), modification, _rng(rng))
+    g = _measured(modification, source_pattern, edited_pattern, body)
+    return _texts(f, _edited(f, modification), modification, _rng(rng), g)
 
 
-def _order(mods: list[Modification], rng: random.Random) -> list[Modification]:
-    """Rules in a shuffled order, each rule's modifications shuffled within it."""
+_LENGTH_RULES = ("sleeve_length", "pants_length", "skirt_length", "top_length")
+#: the rules whose texts or visibility read the patterns' measures
+_MEASURED_RULES = frozenset({*_LENGTH_RULES, "sleeves", "strapless", "symmetry", "pants_cuff"})
+
+
+def _invisible(m: Modification, source: Pattern, edited: Pattern, g: _Measured) -> str | None:
+    """Why the built edit does not show as its text would say, or None: a length
+    that moves less than ``LENGTH_MIN_CM`` or the wrong way, a neckline whose
+    outline moves less than ``OUTLINE_MIN_CM``, halves that look alike."""
+    ce = _ce()
+    if m.rule in _LENGTH_RULES:
+        if g.before is None or g.after is None:
+            return None
+        x, y = _part_cm(m.rule, g.before), _part_cm(m.rule, g.after)
+        if x is None or y is None:
+            return "the length is not measurable on the pattern"
+        d = y - x
+        if abs(d) < ce.LENGTH_MIN_CM:
+            return f"measured length moves {abs(d):.1f} cm (< {ce.LENGTH_MIN_CM:g} cm)"
+        if (d > 0) != (m.change == "longer"):
+            return f"measured {'longer' if d > 0 else 'shorter'} by {abs(d):.1f} cm"
+    elif m.rule in ("front_neckline", "back_neckline"):
+        moved = ce.outline_change(source, edited, ("torso",))
+        if moved < ce.OUTLINE_MIN_CM:
+            return f"neckline outline moves {moved:.1f} cm (< {ce.OUTLINE_MIN_CM:g} cm)"
+    elif m.rule == "symmetry" and g.halves is not None and not g.halves:
+        return "the built halves look alike"
+    return None
+
+
+def _ce():
+    from aipparel.data import check_edits
+
+    return check_edits
+
+
+def _weight(rule: str) -> float:
+    return RULE_WEIGHTS.get(rule, 1.0)
+
+
+def _order(mods: list[Modification], rng: random.Random) -> list[list[Modification]]:
+    """The applicable rules in a seeded weighted random order (``RULE_WEIGHTS``:
+    sampling without replacement, a rule's chance to come first is its weight
+    over the sum of the applicable rules' weights), each rule's modifications
+    shuffled within it."""
     by_rule: dict[str, list[Modification]] = {}
     for m in mods:
         by_rule.setdefault(m.rule, []).append(m)
-    rules = list(by_rule)
-    rng.shuffle(rules)
+    keyed = []
+    for r in by_rule:  # Efraimidis-Spirakis: the largest u ** (1 / w) first
+        u = rng.random()
+        keyed.append((u ** (1.0 / _weight(r)), r))
+    keyed.sort(key=lambda kv: -kv[0])
     out = []
-    for r in rules:
+    for _, r in keyed:
         group = by_rule[r]
         rng.shuffle(group)
-        out += group
+        out.append(group)
     return out
 
 
 def _errors(pattern: Pattern) -> list:
     return [x for x in validate(pattern, warnings=False) if x.severity == "error"]
+
+
+def make_edits(
+    design: Any,
+    rng: int | random.Random | np.random.Generator = 0,
+    k: int = 1,
+    body: Mapping | None = None,
+    build: Callable[..., Pattern] = build_garment,
+    source_pattern: Pattern | None = None,
+) -> list[EditPair]:
+    """Up to ``k`` edit pairs of ``design`` with distinct modifications.
+
+    Rules come in a seeded weighted order (:func:`_order`); the first
+    modification of each rule whose edited design builds on ``body``, validates
+    without errors, changes the pattern and shows as its text says
+    (:func:`_invisible`) gives a pair, one rule after the other, so the pairs
+    are of distinct rules; where fewer than ``k`` rules give one, further
+    modifications of the rules used fill up. Texts state measured amounts and
+    length words (``source_pattern``, or the design built here; without a
+    source pattern they leave them out). Raises :class:`EditError` naming each
+    failed attempt when no pair comes out; fewer than ``k`` pairs are returned
+    where no more work.
+    """
+    if k < 1:
+        raise ValueError(f"k must be at least 1, got {k}")
+    r = _rng(rng)
+    f = _flat(design)
+    mods = [m for m in MODIFICATIONS if not isinstance(_changes(f, m), str)]
+    if not mods:
+        raise EditError("no modification applies to this design")
+    if source_pattern is None:
+        try:
+            source_pattern = build(_space().nest(f), body)
+        except GarmentError:
+            source_pattern = None
+    measured_source: list[Measures] = []  # measured when a rule's text needs it
+
+    def before() -> Measures | None:
+        if source_pattern is None:
+            return None
+        if not measured_source:
+            measured_source.append(measure(source_pattern, body))
+        return measured_source[0]
+
+    source_values = _space().nest(f)
+    reasons: list[tuple[str, str]] = []
+    pairs: list[EditPair] = []
+
+    def attempt(m: Modification) -> EditPair | None:
+        edited = _edited(f, m)
+        values = _space().nest(edited)
+        if any(p.edited == values for p in pairs):
+            reasons.append((m.name, "the same edited design as an earlier pair"))
+            return None
+        try:
+            pattern = build(values, body)
+        except GarmentError as err:
+            reasons.append((m.name, err.reason))
+            return None
+        # the package's builder has validated already (it rejects patterns with errors)
+        errors = [] if build is build_garment else _errors(pattern)
+        if errors:
+            reasons.append((m.name, f"invalid pattern: {errors[0].code} {errors[0].message}"))
+            return None
+        if source_pattern is not None and not differences(source_pattern, pattern):
+            reasons.append((m.name, "unchanged: the edited pattern equals the source pattern"))
+            return None
+        g = (
+            _measured(m, source_pattern, pattern, body, before())
+            if m.rule in _MEASURED_RULES
+            else _UNMEASURED
+        )
+        why = _invisible(m, source_pattern, pattern, g) if source_pattern is not None else None
+        if why:
+            reasons.append((m.name, f"not visible: {why}"))
+            return None
+        forward, reverse = _texts(f, edited, m, r, g)
+        return EditPair(m.rule, m, source_values, values, pattern, forward, reverse)
+
+    rest: list[list[Modification]] = []
+    for group in _order(mods, r):
+        if len(pairs) >= k:
+            break
+        for i, m in enumerate(group):
+            pair = attempt(m)
+            if pair is not None:
+                pairs.append(pair)
+                rest.append(group[i + 1 :])
+                break
+    for group in rest:  # fewer rules than k: more modifications of the rules used
+        for m in group:
+            if len(pairs) >= k:
+                break
+            pair = attempt(m)
+            if pair is not None:
+                pairs.append(pair)
+    if pairs:
+        return pairs
+    shown = "; ".join(f"{name} ({why})" for name, why in reasons[:6])
+    more = f"; and {len(reasons) - 6} more" if len(reasons) > 6 else ""
+    raise EditError(f"no edit of this design builds: {shown}{more}", reasons)
 
 
 def make_edit(
@@ -1383,40 +1848,14 @@ def make_edit(
     build: Callable[..., Pattern] = build_garment,
     source_pattern: Pattern | None = None,
 ) -> EditPair:
-    """An edit pair for ``design``: the first modification, in a seeded random
-    order, whose edited design builds on ``body`` and validates without errors.
+    """An edit pair for ``design``: :func:`make_edits` with ``k=1``.
 
-    ``source_pattern``: the design's own pattern, where the caller has it; an
-    edit that leaves it unchanged is then skipped (GarmentCode clamps some
-    values, e.g. a sleeve shortened below 5 cm by its cuff stays 5 cm long).
+    ``source_pattern``: the design's own pattern, where the caller has it (else
+    it is built here, to measure); an edit that leaves the given pattern
+    unchanged is skipped (GarmentCode clamps some values, e.g. a sleeve
+    shortened below 5 cm by its cuff stays 5 cm long).
     """
-    r = _rng(rng)
-    f = _flat(design)
-    mods = [m for m in MODIFICATIONS if not isinstance(_changes(f, m), str)]
-    if not mods:
-        raise EditError("no modification applies to this design")
-    reasons: list[tuple[str, str]] = []
-    for m in _order(mods, r):
-        edited = _edited(f, m)
-        values = _space().nest(edited)
-        try:
-            pattern = build(values, body)
-        except GarmentError as err:
-            reasons.append((m.name, err.reason))
-            continue
-        # the package's builder has validated already (it rejects patterns with errors)
-        errors = [] if build is build_garment else _errors(pattern)
-        if errors:
-            reasons.append((m.name, f"invalid pattern: {errors[0].code} {errors[0].message}"))
-            continue
-        if source_pattern is not None and not differences(source_pattern, pattern):
-            reasons.append((m.name, "unchanged: the edited pattern equals the source pattern"))
-            continue
-        forward, reverse = _texts(f, edited, m, r)
-        return EditPair(m.rule, m, _space().nest(f), values, pattern, forward, reverse)
-    shown = "; ".join(f"{name} ({why})" for name, why in reasons[:6])
-    more = f"; and {len(reasons) - 6} more" if len(reasons) > 6 else ""
-    raise EditError(f"no edit of this design builds: {shown}{more}", reasons)
+    return make_edits(design, rng, 1, body, build, source_pattern)[0]
 
 
 def rule_counts(
@@ -1443,3 +1882,18 @@ def applicable_counts(designs: Iterable[Any]) -> dict[str, int]:
         for rule in {m.rule for m in applicable(d)}:
             counts[rule] += 1
     return counts
+
+
+def rule_weights(designs: Iterable[Any]) -> dict[str, float]:
+    """Each rule's weight for :data:`RULE_WEIGHTS`: the number of ``designs`` with
+    a modification over the number the rule applies to (rules that apply to
+    none get the largest weight found), to two decimals."""
+    sets = [{m.rule for m in applicable(d)} for d in designs]
+    sets = [s for s in sets if s]
+    counts = dict.fromkeys(RULES, 0)
+    for s in sets:
+        for r in s:
+            counts[r] += 1
+    out = {r: len(sets) / n for r, n in counts.items() if n}
+    top = max(out.values(), default=1.0)
+    return {r: round(out.get(r, top), 2) for r in RULES}
