@@ -429,6 +429,22 @@ def data_build(
     block: int = typer.Option(
         256, "--block", help="designs tried per resumable block (kept in OUT/.work until done)"
     ),
+    edits_per_garment: int = typer.Option(
+        1, "--edits-per-garment", help="edit pairs of distinct modifications per garment (0: none)"
+    ),
+    rewrite: str | None = typer.Option(
+        None,
+        "--rewrite",
+        help="OpenAI-compatible endpoint URL: rewrite descriptions and occasions there "
+        "(model from --rewrite-model or AIPPAREL_LLM_MODEL, key from AIPPAREL_LLM_KEY); "
+        "answers cached in OUT/.rewrite-cache, kept only where the checker passes them",
+    ),
+    rewrite_model: str | None = typer.Option(
+        None, "--rewrite-model", help="model name for --rewrite"
+    ),
+    rewrite_images: bool = typer.Option(
+        False, "--rewrite-images", help="send the front picture with each --rewrite request"
+    ),
 ) -> None:
     """Build the dataset: designs, sewing patterns, captions, edit pairs and front/back
     pictures, as train/validation/test Parquet shards. Resumes an interrupted build;
@@ -447,6 +463,24 @@ def data_build(
         except (OSError, DesignError, ValueError) as err:
             _fail(f"{space}: cannot read the design space: {err}")
     measurements = _body_option(body)
+    llm = None
+    if rewrite is not None:
+        import os
+
+        from aipparel.data.rewrite import LLMConfig
+
+        model = rewrite_model or os.environ.get("AIPPAREL_LLM_MODEL", "")
+        if not rewrite.startswith(("http://", "https://")):
+            _fail(f"--rewrite: expected an http(s) URL, got {rewrite!r}")
+        if not model:
+            _fail("--rewrite-model: give the model name (or set AIPPAREL_LLM_MODEL)")
+        llm = LLMConfig(
+            url=rewrite,
+            model=model,
+            api_key=os.environ.get("AIPPAREL_LLM_KEY") or None,
+            enabled=True,
+            images=rewrite_images,
+        )
     warnings.simplefilter("ignore")  # scipy's gimbal-lock notes would break the bar
     from rich.progress import Progress
 
@@ -469,12 +503,74 @@ def data_build(
                 block=block,
                 overwrite=overwrite,
                 progress=progress,
+                edits_per_garment=edits_per_garment,
+                rewrite=llm,
             )
     except DatasetError as err:
         _fail(str(err), err.code)
     except OSError as err:
         _fail(f"{out}: cannot write: {err.strerror or err}")
     typer.echo(report.summary())
+
+
+@data_app.command("check")
+def data_check(
+    folder: Path = typer.Argument(..., help="a dataset folder written by `aipparel data build`"),
+    out: Path | None = typer.Option(
+        None, "--out", help="report folder (check.json, check.md); default FOLDER/check"
+    ),
+    split: str | None = typer.Option(None, "--split", help="train, validation or test only"),
+    limit: int | None = typer.Option(None, "--limit", help="check at most this many garments"),
+    body: Path | None = typer.Option(None, "--body", help="body measurements YAML of the build"),
+    max_share: float | None = typer.Option(
+        None, "--max-share", help="exit 1 when more than this share of garments has a finding"
+    ),
+) -> None:
+    """Re-read every claim of the dataset's titles, keywords, descriptions, occasions
+    and edit instructions against the patterns alone, and report the contradictions
+    and how varied the language is."""
+    import json as _json
+
+    from aipparel.data.check import check_dataset, report_markdown
+    from aipparel.data.dataset import DatasetError
+
+    if not (folder / "build.json").exists() and not (folder / "data").is_dir():
+        _fail(f"{folder}: not a dataset folder (no build.json or data/)")
+    if split is not None and split not in ("train", "validation", "test"):
+        _fail(f"--split: expected train, validation or test, got {split!r}")
+    if limit is not None and limit < 1:
+        _fail(f"--limit: must be at least 1, got {limit}")
+    measurements = _body_option(body)
+    from rich.progress import Progress
+
+    try:
+        with Progress(transient=True, console=_stderr_console()) as bar:
+            task = bar.add_task("checking garments", total=limit)
+
+            def progress(done: int) -> None:
+                bar.update(task, completed=done)
+
+            report = check_dataset(folder, split, limit, measurements, progress)
+    except (DatasetError, OSError, ValueError) as err:
+        _fail(f"{folder}: cannot read the dataset: {err}")
+    target = out or folder / "check"
+    target.mkdir(parents=True, exist_ok=True)
+    for name, text in (
+        ("check.json", _json.dumps(report, indent=2)),
+        ("check.md", report_markdown(report)),
+    ):
+        tmp = target / f".{name}.tmp"
+        tmp.write_text(text, encoding="utf-8")
+        tmp.replace(target / name)
+    lang = report["language"]["descriptions"]
+    typer.echo(
+        f"{report['with_contradiction']} of {report['garments']} garments "
+        f"({100 * report['share']:.2f}%) with a contradicted claim; descriptions: "
+        f"{lang['distinct_words']} distinct words, "
+        f"{100 * lang['distinct_3gram_share']:.1f}% distinct 3-grams; report in {target}"
+    )
+    if max_share is not None and report["share"] > max_share:
+        raise typer.Exit(1)
 
 
 @data_app.command("gcd")

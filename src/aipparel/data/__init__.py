@@ -1,7 +1,9 @@
 """Data: the GCD-MM annotations and dataset built from GarmentCode designs.
 
-``rules`` reads a design into a title and keywords, ``captions`` writes them up
-as a seeded description and an occasion sentence, ``rewrite`` optionally passes
+``measure`` reads the garment as worn from its pattern, ``rules`` reads a
+design and those measures into a title and keywords, ``captions`` writes them
+up (``phrasing``: descriptions in many styles; ``occasions``: events and
+reasons), ``check`` re-reads every claim against the geometry, ``rewrite`` passes
 a caption through an OpenAI-compatible chat endpoint (off by default),
 ``edits`` makes edit pairs with forward and reverse instructions, ``images``
 draws the front and back pictures, ``dataset`` builds and reads the Parquet
@@ -13,7 +15,7 @@ captions does not load pyarrow.
 
 from importlib import import_module
 
-from aipparel.data.captions import Caption, caption, describe, occasion
+from aipparel.data.captions import Caption, caption
 from aipparel.data.edits import EditError, EditPair, Modification, make_edit, rule_counts
 from aipparel.data.rewrite import LLMConfig, Rewrite, rewrite
 from aipparel.data.rules import Trait, band, traits
@@ -50,8 +52,6 @@ __all__ = [
     "Trait",
     "band",
     "caption",
-    "describe",
-    "occasion",
     "rewrite",
     "traits",
 ]

@@ -50,7 +50,7 @@ import shutil
 import zlib
 from collections import Counter
 from collections.abc import Callable, Iterable, Iterator, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -88,6 +88,21 @@ DEFAULT_SHARD_ROWS = 1000
 ROW_GROUP = 100
 ID_ALPHABET = "ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789"
 
+EDIT_TYPE = pa.struct(
+    [
+        ("rule", pa.string()),
+        ("modification", pa.string()),
+        ("forward", pa.string()),
+        ("reverse", pa.string()),
+        ("edited_design", pa.string()),  # JSON
+        ("edited_specification", pa.string()),  # JSON, null where not built
+        ("front_png", pa.binary()),  # pictures of the edited garment (null where not built)
+        ("back_png", pa.binary()),
+        ("image_frame", pa.list_(pa.float64())),  # the edited pictures' own frame
+    ]
+)
+EDIT_FIELDS = tuple(f.name for f in EDIT_TYPE)
+
 SCHEMA = pa.schema(
     [
         ("id", pa.string()),
@@ -99,17 +114,15 @@ SCHEMA = pa.schema(
         ("keywords", pa.list_(pa.string())),
         ("description", pa.string()),
         ("occasion", pa.string()),
-        ("edit_rule", pa.string()),  # null where the garment has no edit pair
-        ("edit_modification", pa.string()),
-        ("edit_forward", pa.string()),
-        ("edit_reverse", pa.string()),
-        ("edited_design", pa.string()),  # JSON
-        ("edited_specification", pa.string()),  # JSON
+        ("attributes", pa.string()),  # JSON: what the text was made from, measured
         ("front_png", pa.binary()),
         ("back_png", pa.binary()),
+        ("image_frame", pa.list_(pa.float64())),  # [x_min, y_min, side] in cm
+        ("edits", pa.list_(EDIT_TYPE)),  # empty where the garment has no edit pair
     ]
 )
-_JSON_COLUMNS = ("design", "specification", "edited_design", "edited_specification")
+_JSON_COLUMNS = ("design", "specification", "attributes")
+_EDIT_JSON = ("edited_design", "edited_specification")
 
 
 class DatasetError(ValueError):
@@ -144,20 +157,48 @@ class GarmentSample:
     keywords: tuple[str, ...]
     description: str | None  # None where unknown (no GCD-MM caption)
     occasion: str | None
-    edit_rule: str | None
-    edit_modification: str | None
-    edit_forward: str | None
-    edit_reverse: str | None
-    edited_design: dict | None
-    edited_specification: dict | None
+    attributes: dict | None
     front_png: bytes
     back_png: bytes
+    image_frame: tuple[float, ...] | None
+    edits: tuple[dict, ...] = ()
+
+    # the first edit pair, for readers of one pair per garment
+    def _first(self, key: str) -> Any:
+        return self.edits[0].get(key) if self.edits else None
+
+    @property
+    def edit_rule(self) -> str | None:
+        return self._first("rule")
+
+    @property
+    def edit_modification(self) -> str | None:
+        return self._first("modification")
+
+    @property
+    def edit_forward(self) -> str | None:
+        return self._first("forward")
+
+    @property
+    def edit_reverse(self) -> str | None:
+        return self._first("reverse")
+
+    @property
+    def edited_design(self) -> dict | None:
+        return self._first("edited_design")
+
+    @property
+    def edited_specification(self) -> dict | None:
+        return self._first("edited_specification")
 
     def pattern(self) -> Pattern:
         return from_spec(self.specification)
 
-    def edited_pattern(self) -> Pattern | None:
-        return None if self.edited_specification is None else from_spec(self.edited_specification)
+    def edited_pattern(self, i: int = 0) -> Pattern | None:
+        """The ``i``-th edit's pattern (None where there is none or it is not built)."""
+        if i >= len(self.edits) or self.edits[i].get("edited_specification") is None:
+            return None
+        return from_spec(self.edits[i]["edited_specification"])
 
     @property
     def has_edit(self) -> bool:
@@ -169,6 +210,14 @@ class GarmentSample:
         for key in _JSON_COLUMNS:
             row[key] = None if row[key] is None else _dumps(row[key])
         row["keywords"] = list(self.keywords)
+        row["image_frame"] = None if self.image_frame is None else list(self.image_frame)
+        row["edits"] = [
+            {
+                k: (_dumps(e.get(k)) if k in _EDIT_JSON and e.get(k) is not None else e.get(k))
+                for k in EDIT_FIELDS
+            }
+            for e in self.edits
+        ]
         return row
 
     @classmethod
@@ -178,6 +227,15 @@ class GarmentSample:
             if values[key] is not None:
                 values[key] = json.loads(values[key])
         values["keywords"] = tuple(values["keywords"] or ())
+        frame = values["image_frame"]
+        values["image_frame"] = None if frame is None else tuple(float(x) for x in frame)
+        values["edits"] = tuple(
+            {
+                k: (json.loads(e[k]) if k in _EDIT_JSON and e.get(k) is not None else e.get(k))
+                for k in EDIT_FIELDS
+            }
+            for e in (values["edits"] or ())
+        )
         return cls(**values)
 
 
@@ -261,31 +319,8 @@ def _described_only(values: dict, err: Exception, rng: random.Random) -> _Edit |
     return _Edit(m.rule, m.name, edits.apply(values, m), None, forward, reverse)
 
 
-def _edit_of(
-    values: dict, seed: int, gid: str, body, editor, source=None
-) -> tuple[_Edit | None, str | None]:
-    """(an edit, None) or (None, the reason there is none). An edit whose edited
-    pattern could not be built still comes back, with the reason."""
-    if editor is None:
-        return None, "unpaired: aipparel.data.edits is not available"
-    rng = random.Random(_sub_seed(seed, gid, "edit"))
-    try:
-        if editor is _default_editor():
-            # with the source pattern, edits that would change nothing are skipped
-            pair = editor(values, rng, body=body, source_pattern=source)
-        else:
-            pair = editor(values, rng, body=body)
-    except (GarmentError, DesignError, ValueError, LookupError) as err:
-        reason = " ".join(str(getattr(err, "reason", None) or err).split())
-        text_only = (
-            None
-            if editor is not _default_editor()
-            else _described_only(values, err, random.Random(_sub_seed(seed, gid, "edit-text")))
-        )
-        if text_only is not None:
-            return text_only, "not built: the edited garment type is not implemented yet"
-        return None, f"unpaired: {reason.split(':')[0]}"
-    edit = _Edit(
+def _pair(pair: Any) -> _Edit:
+    return _Edit(
         rule=str(_field(pair, "rule")),
         modification=str(_field(pair, "modification")),
         edited_design=_values_form(_field(pair, "edited_design", "edited")),
@@ -293,7 +328,37 @@ def _edit_of(
         forward=str(_field(pair, "forward")),
         reverse=str(_field(pair, "reverse")),
     )
-    return edit, None
+
+
+def _edit_of(
+    values: dict, seed: int, gid: str, body, editor, source=None, k: int = 1
+) -> tuple[list[_Edit], str | None]:
+    """(edits, None) or ([], the reason there is none). An edit whose edited
+    pattern could not be built still comes back, with the reason. The default
+    editor gives up to ``k`` pairs of distinct modifications; another editor one."""
+    if editor is None:
+        return [], "unpaired: aipparel.data.edits is not available"
+    rng = random.Random(_sub_seed(seed, gid, "edit"))
+    default = editor is _default_editor()
+    try:
+        if default:
+            from aipparel.data.edits import make_edits
+
+            # with the source pattern, edits that would change nothing are skipped
+            pairs = make_edits(values, rng, k, body=body, source_pattern=source)
+        else:
+            pairs = [editor(values, rng, body=body)]
+    except (GarmentError, DesignError, ValueError, LookupError) as err:
+        reason = " ".join(str(getattr(err, "reason", None) or err).split())
+        text_only = (
+            None
+            if not default
+            else _described_only(values, err, random.Random(_sub_seed(seed, gid, "edit-text")))
+        )
+        if text_only is not None:
+            return [text_only], "not built: the edited garment type is not implemented yet"
+        return [], f"unpaired: {reason.split(':')[0]}"
+    return [_pair(p) for p in pairs], None
 
 
 def make_sample(
@@ -306,14 +371,19 @@ def make_sample(
     image_size: int = DEFAULT_SIZE,
     source: str = "sampled",
     editor: Callable | None | str = "default",
+    edits_per_garment: int = 1,
 ) -> tuple[GarmentSample, str | None]:
     """One row, and why it has no edit pair (None when it has one).
 
     ``design`` in any form :class:`DesignSpace` reads. With ``specification``
     that pattern is used instead of building the design (the reference records
-    carry GarmentCode's own). ``editor``: ``make_edit(design, rng, body=None)``
-    (by default :func:`aipparel.data.edits.make_edit`), or None for no edits.
-    Raises :class:`GarmentError` when the design cannot be built or read.
+    carry GarmentCode's own). The caption is written from the design and the
+    pattern as worn (:func:`aipparel.data.captions.caption`). ``editor``:
+    ``make_edit(design, rng, body=None)``, by default
+    :func:`aipparel.data.edits.make_edits` with up to ``edits_per_garment``
+    pairs of distinct modifications, or None for no edits. Every built edit gets
+    its own pictures. Raises :class:`GarmentError` when the design cannot be
+    built or read.
     """
     try:
         values = DesignSpace.default().to_values(design)
@@ -327,13 +397,37 @@ def make_sample(
     else:
         pattern = build(values, body)
     try:
-        text = caption(values, random.Random(_sub_seed(seed, garment_id, "caption")))
+        text = caption(
+            values,
+            random.Random(_sub_seed(seed, garment_id, "caption")),
+            pattern=pattern,
+            body=body,
+        )
     except DesignError as err:
         raise GarmentError(f"invalid design: {err}") from None
     if editor == "default":
         editor = _default_editor()
-    pair, unpaired = _edit_of(values, seed, garment_id, body, editor, pattern)
+    pairs, unpaired = _edit_of(
+        values, seed, garment_id, body, editor, pattern, k=edits_per_garment
+    )
     images = garment_images(pattern, image_size)
+    edits = []
+    for pair in pairs:
+        built = pair.pattern is not None
+        pictures = garment_images(pair.pattern, image_size) if built else None
+        edits.append(
+            {
+                "rule": pair.rule,
+                "modification": pair.modification,
+                "forward": pair.forward,
+                "reverse": pair.reverse,
+                "edited_design": pair.edited_design,
+                "edited_specification": to_spec(pair.pattern) if built else None,
+                "front_png": pictures.front if built else None,
+                "back_png": pictures.back if built else None,
+                "image_frame": [float(x) for x in pictures.frame] if built else None,
+            }
+        )
     row = GarmentSample(
         id=garment_id,
         split=split_of(garment_id),
@@ -344,18 +438,47 @@ def make_sample(
         keywords=tuple(text.keywords),
         description=text.description,
         occasion=text.occasion,
-        edit_rule=None if pair is None else pair.rule,
-        edit_modification=None if pair is None else pair.modification,
-        edit_forward=None if pair is None else pair.forward,
-        edit_reverse=None if pair is None else pair.reverse,
-        edited_design=None if pair is None else pair.edited_design,
-        edited_specification=None
-        if pair is None or pair.pattern is None
-        else to_spec(pair.pattern),
+        attributes=dict(text.attributes),
         front_png=images.front,
         back_png=images.back,
+        image_frame=tuple(float(x) for x in images.frame),
+        edits=tuple(edits),
     )
     return row, unpaired
+
+
+def _rewritten(row: GarmentSample, config: Any, body: Mapping | None) -> GarmentSample:
+    """The row with its description and occasion rewritten by the LLM endpoint,
+    where the rewrite comes back and the checker finds nothing in it that the
+    pattern contradicts; else the row as it was, with the reason in its
+    attributes (``attributes.rewrite``)."""
+    from aipparel.data.captions import Caption
+    from aipparel.data.check import check_text, garment_facts
+    from aipparel.data.rewrite import rewrite
+
+    draft = Caption(row.title or "", row.keywords, row.description or "", row.occasion or "")
+    got = rewrite(draft, config, image_png=row.front_png)
+    attrs = dict(row.attributes or {})
+    if not got.rewritten:
+        attrs["rewrite"] = {"used": False, "reason": got.reason}
+        return replace(row, attributes=attrs)
+    facts = garment_facts(row.pattern(), body)
+    found = check_text(got.caption.description, facts, "description") + check_text(
+        got.caption.occasion, facts, "occasion"
+    )
+    if found:
+        attrs["rewrite"] = {
+            "used": False,
+            "reason": "contradicted: " + "; ".join(f"{f.claim}: {f.why}" for f in found[:3]),
+        }
+        return replace(row, attributes=attrs)
+    attrs["rewrite"] = {"used": True, "rule_description": row.description}
+    return replace(
+        row,
+        description=got.caption.description,
+        occasion=got.caption.occasion,
+        attributes=attrs,
+    )
 
 
 def _values_form(design: Any) -> dict:
@@ -385,6 +508,9 @@ def _row_stats(s: GarmentSample) -> dict:
         "rule": s.edit_rule,
         "edited_built": s.edited_specification is not None,
         "modification": s.edit_modification,
+        "rules": [e["rule"] for e in s.edits],
+        "edits_built": sum(e.get("edited_specification") is not None for e in s.edits),
+        "style": (s.attributes or {}).get("description", {}).get("style"),
     }
 
 
@@ -400,6 +526,8 @@ class _Job:
     body: dict | None
     source: str
     space: DesignSpace | None = None  # sampled builds: the space drawn from
+    edits_per_garment: int = 1
+    rewrite: Any = None  # an LLMConfig, or None
 
 
 def _run_attempt(job: _Job, item: tuple[str, Any, Any]) -> tuple[str, Any, Any]:
@@ -429,9 +557,13 @@ def _run_attempt(job: _Job, item: tuple[str, Any, Any]) -> tuple[str, Any, Any]:
             body=job.body,
             image_size=job.image_size,
             source=job.source,
+            editor="default" if job.edits_per_garment > 0 else None,
+            edits_per_garment=max(1, job.edits_per_garment),
         )
     except GarmentError as err:
         return "skip", err.reason, None
+    if job.rewrite is not None:
+        row = _rewritten(row, job.rewrite, job.body)
     stats = _row_stats(row)
     if unchecked is not None:
         stats["unchecked"] = _reason_key(unchecked)
@@ -685,6 +817,8 @@ def build_dataset(
     max_attempts: int | None = None,
     overwrite: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    edits_per_garment: int = 1,
+    rewrite: Any = None,
     _stop_after_blocks: int | None = None,
 ) -> BuildReport:
     """Build (or resume, or find up to date) the dataset in ``out``.
@@ -693,8 +827,12 @@ def build_dataset(
     many records of ``designs`` (default: all). ``max_attempts`` bounds the
     designs sampled (default ``100 * num``, rounded up to whole blocks).
     ``space``: the design space sampled (default GarmentCode's).
-    ``progress(done, total)`` is called as garments are made. See the module
-    docstring for the layout and the guarantees.
+    ``progress(done, total)`` is called as garments are made.
+    ``edits_per_garment``: edit pairs of distinct modifications per garment.
+    ``rewrite``: an :class:`aipparel.data.rewrite.LLMConfig` (``--rewrite URL``):
+    each description and occasion is passed through that endpoint, cached,
+    checked by re-reading its claims and kept only when nothing is contradicted.
+    See the module docstring for the layout and the guarantees.
     """
     out = Path(out)
     _check_out(out)
@@ -706,6 +844,10 @@ def build_dataset(
         raise DatasetError(f"--image-size: must be between 16 and 4096, got {image_size}")
     if block < 1 or shard_rows < 1:
         raise DatasetError("block and shard_rows must be at least 1")
+    if edits_per_garment < 0 or edits_per_garment > 32:
+        raise DatasetError(
+            f"--edits-per-garment: must be between 0 and 32, got {edits_per_garment}"
+        )
     records = None
     lines: dict[str, int] = {}
     if designs is not None:
@@ -738,6 +880,8 @@ def build_dataset(
         if space is None or records is not None
         else hashlib.sha256(_dumps(space.to_dict()).encode()).hexdigest()[:16],
         "block": block,
+        "edits_per_garment": edits_per_garment,
+        "rewrite": None if rewrite is None else rewrite.identity(),
         "max_attempts": max_attempts,
         "num": total,  # the last block stops where ``num`` garments exist
     }
@@ -770,7 +914,17 @@ def build_dataset(
     work.mkdir(parents=True, exist_ok=True)
     _atomic_bytes(work / "recipe.json", (_dumps(recipe) + "\n").encode())
 
-    job = _Job(seed, image_size, None if body is None else dict(body), source, space)
+    if rewrite is not None and rewrite.cache_dir is None:
+        rewrite = replace(rewrite, cache_dir=str(out / ".rewrite-cache"))
+    job = _Job(
+        seed,
+        image_size,
+        None if body is None else dict(body),
+        source,
+        space,
+        edits_per_garment,
+        rewrite,
+    )
     n_blocks = math.ceil(max_attempts / block)
     rows_done = 0
     blocks: list[dict] = []

@@ -7,7 +7,16 @@ It uses only the standard library. Every failure (disabled, network error,
 timeout, HTTP error, an answer that is not that JSON object) keeps the
 rule-based caption and says why in ``Rewrite.reason``; nothing is raised.
 
-Configuration: ``LLMConfig(url, model, api_key=None, timeout=30, enabled=False)``,
+With ``cache_dir`` every answer is kept in a file named by the SHA-256 of the
+request (model, prompts, picture), so an interrupted build asks again only for
+what it did not get, and a rebuild asks nothing. With ``images`` the garment's
+front picture goes with the request as an image part (for endpoints that take
+images). ``aipparel data build --rewrite URL`` uses this module and keeps a
+rewrite only where :mod:`aipparel.data.check` finds no claim in it that the
+pattern contradicts.
+
+Configuration: ``LLMConfig(url, model, api_key=None, timeout=30, enabled=False,
+images=False, cache_dir=None)``,
 ``LLMConfig.from_mapping({...})`` or ``LLMConfig.from_env()`` (``AIPPAREL_LLM_URL``,
 ``AIPPAREL_LLM_MODEL``, ``AIPPAREL_LLM_KEY``; enabled when both URL and model are
 set). The prompts are this project's own, written after the paper's.
@@ -15,6 +24,8 @@ set). The prompts are this project's own, written after the paper's.
 
 from __future__ import annotations
 
+import base64
+import hashlib
 import json
 import os
 import urllib.error
@@ -57,11 +68,18 @@ class LLMConfig:
     api_key: str | None = None
     timeout: float = 30.0
     enabled: bool = False
+    images: bool = False
+    cache_dir: str | None = None
+
+    def identity(self) -> dict:
+        """What decides the answers (for a build's recipe): no key, no cache path."""
+        return {"url": self.url, "model": self.model, "images": self.images}
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, object]) -> LLMConfig:
         """From a dict with the field names (unknown keys are an error)."""
-        unknown = sorted(set(data) - {"url", "model", "api_key", "timeout", "enabled"})
+        known = {"url", "model", "api_key", "timeout", "enabled", "images", "cache_dir"}
+        unknown = sorted(set(data) - known)
         if unknown:
             raise ValueError(f"LLMConfig: unknown keys {unknown}")
         key = data.get("api_key")
@@ -71,6 +89,8 @@ class LLMConfig:
             api_key=None if key is None else str(key),
             timeout=float(data.get("timeout", 30.0)),  # type: ignore[arg-type]
             enabled=bool(data.get("enabled", False)),
+            images=bool(data.get("images", False)),
+            cache_dir=None if data.get("cache_dir") is None else str(data["cache_dir"]),
         )
 
     @classmethod
@@ -97,8 +117,9 @@ class Rewrite:
     reason: str | None = None
 
 
-def build_request(caption: Caption, config: LLMConfig) -> dict:
-    """The JSON body of the chat completion request."""
+def build_request(caption: Caption, config: LLMConfig, image_png: bytes | None = None) -> dict:
+    """The JSON body of the chat completion request (with the picture as an image
+    part when ``config.images`` and a picture are given)."""
     user = USER_TEMPLATE.format(
         title=caption.title,
         keywords=", ".join(caption.keywords),
@@ -109,10 +130,17 @@ def build_request(caption: Caption, config: LLMConfig) -> dict:
         "model": config.model,
         "messages": [
             {"role": "system", "content": SYSTEM_PROMPT},
-            {"role": "user", "content": user},
+            {"role": "user", "content": _user_content(user, config, image_png)},
         ],
         "temperature": 0.7,
     }
+
+
+def _user_content(text: str, config: LLMConfig, image_png: bytes | None):
+    if not (config.images and image_png):
+        return text
+    url = "data:image/png;base64," + base64.b64encode(image_png).decode("ascii")
+    return [{"type": "text", "text": text}, {"type": "image_url", "image_url": {"url": url}}]
 
 
 def _parse(body: bytes) -> tuple[str, str]:
@@ -141,18 +169,26 @@ def _parse(body: bytes) -> tuple[str, str]:
     return fields[0], fields[1]
 
 
-def rewrite(caption: Caption, config: LLMConfig) -> Rewrite:
+def rewrite(caption: Caption, config: LLMConfig, image_png: bytes | None = None) -> Rewrite:
     """Rewrite the description and occasion with the LLM, or keep them and say why."""
     if not config.enabled:
         return Rewrite(caption, False, "disabled")
     if not config.url or not config.model:
         return Rewrite(caption, False, "no url or model configured")
+    payload = json.dumps(build_request(caption, config, image_png), sort_keys=True).encode()
+    cached = None
+    if config.cache_dir:
+        cached = os.path.join(config.cache_dir, hashlib.sha256(payload).hexdigest() + ".json")
+        if os.path.exists(cached):
+            with open(cached, "rb") as f:
+                body = f.read()
+            return _answer(caption, body)
     headers = {"Content-Type": "application/json"}
     if config.api_key:
         headers["Authorization"] = f"Bearer {config.api_key}"
     request = urllib.request.Request(
         config.url.rstrip("/") + "/chat/completions",
-        data=json.dumps(build_request(caption, config)).encode("utf-8"),
+        data=payload,
         headers=headers,
         method="POST",
     )
@@ -169,6 +205,17 @@ def rewrite(caption: Caption, config: LLMConfig) -> Rewrite:
         return Rewrite(caption, False, f"unreachable: {err.reason}")
     except OSError as err:
         return Rewrite(caption, False, f"connection failed: {err}")
+    found = _answer(caption, body)
+    if cached and found.rewritten:  # only good answers are kept; a bad one is asked again
+        os.makedirs(config.cache_dir, exist_ok=True)
+        tmp = f"{cached}.tmp-{os.getpid()}"
+        with open(tmp, "wb") as f:
+            f.write(body)
+        os.replace(tmp, cached)
+    return found
+
+
+def _answer(caption: Caption, body: bytes) -> Rewrite:
     try:
         description, occasion = _parse(body)
     except ValueError as err:

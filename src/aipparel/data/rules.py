@@ -1,4 +1,13 @@
-"""Rules from GarmentCode design parameters to a title and keywords (GCD-MM step 1).
+"""Rules from a garment to a title and keywords (GCD-MM step 1).
+
+The *kind* of each part comes from the design parameters (a godet skirt, a V
+neckline, band cuffs), but **every length and every component is read from the
+pattern as worn** (:mod:`aipparel.data.measure`): skirt, trouser and top length
+words from where the hem ends on the body, sleeve words from the sleeve's reach
+with its cuff, and a hood, collar, cuff or waistband is named only where the
+pattern has its panels. A neckline that a hood or turtleneck replaces is not
+named (both cut their own round neck), nor the back of a lapel collar; an
+asymmetric top is described half by half.
 
 As in the paper's supplementary "Details on GCD-MM": categorical parameters give
 labels (``meta.bottom: GodetSkirt`` -> "godet skirt"), continuous ones go through
@@ -27,6 +36,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from aipparel.data.measure import Measures
 from aipparel.garments import DesignError, DesignSpace
 
 # --- thresholds: (upper bound, word); a value below the bound gets the word ---
@@ -49,6 +59,19 @@ PANTS_LENGTHS: tuple[tuple[float, str], ...] = (
 )
 """``pants.length``, fraction of the leg length."""
 
+MEASURED_SLEEVE_LENGTHS: tuple[tuple[float, str], ...] = (
+    (0.38, "cap"),
+    (0.53, "short"),
+    (0.68, "elbow-length"),
+    (0.86, "three-quarter"),
+    (float("inf"), "long"),
+)
+"""Sleeve length words on the *measured* reach (shoulder point to the sleeve's end,
+cuff included) as a fraction of the arm length: :attr:`Sleeve.fraction`. The
+bounds are ``SLEEVE_LENGTHS``' carried through GarmentCode's sleeve geometry
+(a cuffless sleeve of ``sleeve.length`` 0.2 / 0.4 / 0.6 / 0.85 reaches 0.38 /
+0.53 / 0.68 / 0.86 of the arm, fitted on the 56 cuffless reference sleeves)."""
+
 SLEEVE_LENGTHS: tuple[tuple[float, str], ...] = (
     (0.20, "cap"),
     (0.40, "short"),
@@ -69,7 +92,7 @@ SHIRT_LENGTHS: tuple[tuple[float, str], ...] = (
 
 DEEP_NECK = 1.0  # collar.fc_depth / bc_depth (x bust line) above this: deep / low back
 WIDE_NECK = 0.6  # collar.width above this: wide neckline; below 0: narrow
-LOOSE_SHIRT = 1.2  # shirt.width (x bust) above this: loose fit
+LOOSE_SHIRT = 1.2  # measured chest reach (x bust / 4, Measures.torso_width_ratio) above: loose
 SHIRT_FLARE = (0.9, 1.25)  # shirt.flare below / above: tapered / flared hem
 SLEEVE_END = (0.6, 1.5)  # sleeve.end_width below / above: tapered / bell sleeves
 PUFF_RUFFLE = 1.4  # sleeve.connect_ruffle above this: gathered sleeve cap
@@ -193,6 +216,14 @@ def _bottom_length(v: dict, bottom: str) -> float:
     return v["flare-skirt"]["length"]
 
 
+def _measured_bottom(v: dict, bottom: str, m: Measures) -> float:
+    """The bottom's measured length (fraction of the leg below the hip line); the
+    length parameter only where the pattern gives no hem (never for a built one)."""
+    if m.bottom_length is not None:
+        return m.bottom_length
+    return v["pants"]["length"] if bottom == "Pants" else _bottom_length(v, bottom)
+
+
 def _bottom_rise(v: dict, bottom: str) -> float:
     group = {
         "Skirt2": "skirt",
@@ -205,26 +236,27 @@ def _bottom_rise(v: dict, bottom: str) -> float:
     return v[group]["rise"]
 
 
-def _top_traits(v: dict) -> tuple[list[Trait], dict]:
+def _top_traits(v: dict, m: Measures) -> tuple[list[Trait], dict]:
     """Bodice, neckline and sleeve traits, and the facts the title needs."""
     upper = v["meta"]["upper"]
     fitted = upper == "FittedShirt"
     asym = v["left"]["enable_asym"]
-    right_off = fitted and v["shirt"]["strapless"]
-    left_off = fitted and (v["left"]["shirt"]["strapless"] if asym else v["shirt"]["strapless"])
+    shoulders = dict(m.shoulders) or {"right": True, "left": True}
+    right_off, left_off = not shoulders.get("right", True), not shoulders.get("left", True)
     traits: list[Trait] = []
-    facts: dict[str, Any] = {"fitted": fitted, "sleeves": None}
+    facts: dict[str, Any] = {"fitted": fitted, "sleeves": None, "loose": False}
     if fitted:
         traits.append(
             _t("top", "fitted bodice", "fitted bodice", "close-fitting darted bodice", head=True)
         )
     else:
-        length = band(v["shirt"]["length"], SHIRT_LENGTHS)
+        length = band(m.top_length if m.top_length is not None else 1.0, SHIRT_LENGTHS)
         facts["shirt_length"] = length
         traits.append(
             _t("top", f"{length} shirt", f"{length} shirt", f"{length} loose top", head=True)
         )
-        if v["shirt"]["width"] > LOOSE_SHIRT:
+        if m.torso_width_ratio is not None and m.torso_width_ratio > LOOSE_SHIRT:
+            facts["loose"] = True
             traits.append(_t("top", "loose fit", "loose, roomy fit", "relaxed wide cut"))
         if v["shirt"]["flare"] < SHIRT_FLARE[0]:
             traits.append(_t("top", "tapered top hem", "inward-tapered hem", "narrowed hem"))
@@ -238,68 +270,184 @@ def _top_traits(v: dict) -> tuple[list[Trait], dict]:
         return traits, facts
     facts["strapless"] = False
     if right_off != left_off:
-        traits.append(_t("top", "one-shoulder", "one-shoulder cut", "single-shoulder strap side"))
-    elif asym:
+        bare = "right" if right_off else "left"
+        traits.append(
+            _t(
+                "top",
+                "one-shoulder",
+                f"one-shoulder cut, bare on the {bare}",
+                f"single-shoulder cut with the {bare} shoulder bare",
+            )
+        )
+    elif asym and m.asymmetric:
         traits.append(
             _t("top", "asymmetric bodice", "asymmetric left and right halves", "mismatched sides")
         )
-    # The side that has shoulders decides sleeves and neckline.
-    side = v["left"] if (asym and right_off) else v
-    traits += _neck_traits(side, v, collar_allowed=not asym)
-    sleeve_traits, facts["sleeves"] = _sleeve_traits(side["sleeve"])
-    traits += sleeve_traits
-    if (
-        asym
-        and not (right_off or left_off)
-        and v["sleeve"]["sleeveless"] != v["left"]["sleeve"]["sleeveless"]
-    ):
-        traits.append(_t("sleeve", "single sleeve", "sleeve on one side only", "one sleeved arm"))
+    # The halves with shoulders decide necklines and sleeves, each described.
+    halves = [("right", v)] if not right_off else []
+    if asym and not left_off:
+        halves.append(("left", v["left"]))
+    elif not asym and not left_off:
+        halves.append(("left", v))
+    collar = _collar_kind(v, m)
+    facts["collar"] = collar
+    first = halves[0][1] if halves else v
+    at = halves[0][0] if halves else "right"
+    own = _neck_traits(first, v, collar, None, m, at)
+    traits += own
+    if len(halves) == 2 and halves[1][1] is not first:
+        left_neck = _neck_traits(halves[1][1], v, collar, "left", m, "left")
+        right_keys = {t.keyword for t in own}
+        traits += [t for t in left_neck if t.keyword.removesuffix(" on the left") not in right_keys]
+    sleeves = {side: m.sleeves.get(side) for side, _ in halves}
+    facts["sleeve_sides"] = sorted(k for k, x in sleeves.items() if x is not None)
+    words = {}
+    for side, _half in halves:
+        words[side] = (
+            None if sleeves[side] is None else band(sleeves[side].fraction, MEASURED_SLEEVE_LENGTHS)
+        )
+    present = [side for side, _ in halves if sleeves[side] is not None]
+    facts["all_sleeves"] = {words[side] for side, _ in halves}
+    same = (
+        len(present) == len(halves)
+        and len({words[x] for x in present}) <= 1
+        and (len({bool(sleeves[x].cuff) for x in present}) <= 1)
+    )
+    if len(present) == 2 and same and halves[1][1] is first:
+        sl, facts["sleeves"] = _sleeve_traits(first["sleeve"], sleeves["right"], words["right"])
+        traits += sl
+    elif len(present) == 2 and same:
+        sl, facts["sleeves"] = _sleeve_traits(first["sleeve"], sleeves["right"], words["right"])
+        traits += sl
+    elif not present:
+        sl, _ = _sleeve_traits({**first["sleeve"], "sleeveless": True}, None, None)
+        traits += sl
+    else:
+        # one sleeve, or two different ones: each side said
+        facts["sleeves"] = words[present[0]] if len(present) == 1 else words.get("right")
+        if len(present) == 1 and len(halves) == 2:
+            traits.append(
+                _t(
+                    "sleeve",
+                    "single sleeve",
+                    f"sleeve on the {present[0]} only",
+                    f"one sleeve, on the {present[0]}",
+                )
+            )
+        for side, half in halves:
+            sl, _ = _sleeve_traits(
+                half["sleeve"]
+                if sleeves[side] is not None
+                else {**half["sleeve"], "sleeveless": True},
+                sleeves[side],
+                words[side],
+            )
+            traits += [_sided(t, side) for t in sl]
     return traits, facts
 
 
-def _neck_traits(side: dict, v: dict, collar_allowed: bool) -> list[Trait]:
-    collar = side["collar"]
+def _sided(t: Trait, side: str) -> Trait:
+    """A trait of one half: ``long sleeves on the left``."""
+    return Trait(
+        t.part, f"{t.keyword} on the {side}", tuple(f"{p} on the {side}" for p in t.phrases)
+    )
+
+
+def _collar_kind(v: dict, m: Measures) -> str | None:
+    """The collar component the pattern really has: hood, turtleneck, lapel or None."""
+    style = v["collar"]["component"]["style"]
+    if "hood" in m.parts:
+        return "hood"
+    if "collar" in m.parts:
+        if style == "Turtle":
+            return "turtleneck"
+        if style == "SimpleLapel":
+            return "standing lapel" if v["collar"]["component"]["lapel_standing"] else "lapel"
+        return "collar"
+    return None
+
+
+_DRAWN = {
+    "CircleNeckHalf": "arc",
+    "CircleArcNeckHalf": "arc",
+    "CurvyNeckHalf": "cubic",
+    "SquareNeckHalf": "square",
+    "TrapezoidNeckHalf": "trapezoid",
+    "VNeckHalf": "v",
+    "Bezier2NeckHalf": "quadratic",
+}
+_BY_DRAWING = {
+    "arc": "CircleNeckHalf",
+    "cubic": "CurvyNeckHalf",
+    "square": "SquareNeckHalf",
+    "trapezoid": "TrapezoidNeckHalf",
+    "angular": "TrapezoidNeckHalf",
+    "v": "VNeckHalf",
+    "quadratic": "Bezier2NeckHalf",
+}
+
+
+def _drawn_shape(named: str, drawn: str | None) -> str:
+    """The neckline shape to name: the design's, unless the pattern draws another
+    (a trapezoid whose sides meet in a point is a V)."""
+    if drawn is None or _DRAWN.get(named) == drawn:
+        return named
+    if {_DRAWN.get(named), drawn} == {"square", "trapezoid"}:
+        return named
+    return _BY_DRAWING.get(drawn, named)
+
+
+def _neck_traits(
+    half: dict, v: dict, collar: str | None, side: str | None, m: Measures, at: str = "right"
+) -> list[Trait]:
+    """Neckline traits of one half (``side`` None: the garment's, or the right
+    half's). A hood or turtleneck replaces the neckline: only the component is
+    named. A lapel collar folds along the front neckline and cuts a round back."""
     traits: list[Trait] = []
-    style = v["collar"]["component"]["style"] if collar_allowed else None
-    deep = v["collar"]["fc_depth"] > DEEP_NECK
-    keyword, phrases = NECKLINES[collar["f_collar"]]
-    if deep:
-        keyword, phrases = f"deep {keyword}", tuple(f"deep {p}" for p in phrases)
-    traits.append(_t("neck", keyword, *phrases))
-    if collar["b_collar"] != collar["f_collar"] or v["collar"]["bc_depth"] > DEEP_NECK:
-        keyword, phrases = BACKS[collar["b_collar"]]
-        if v["collar"]["bc_depth"] > DEEP_NECK:
-            keyword, phrases = f"low {keyword}", tuple(f"low {p}" for p in phrases)
-        traits.append(_t("neck", keyword, *phrases))
-    if collar["width"] > WIDE_NECK:
-        traits.append(_t("neck", "wide neck opening", "wide neck opening", "broad neck opening"))
-    elif collar["width"] < 0:
-        traits.append(
-            _t("neck", "narrow neck opening", "narrow neck opening", "small neck opening")
-        )
-    comp = v["collar"]["component"]
-    if style == "Turtle":
-        traits.append(_t("neck", "turtleneck", "turtleneck collar", "tall turtle collar"))
-    elif style == "SimpleLapel":
-        if comp["lapel_standing"]:
+    if side is None:
+        if collar == "hood":
+            traits.append(_t("neck", "hood", "two-panel hood", "attached hood"))
+        elif collar == "turtleneck":
+            traits.append(_t("neck", "turtleneck", "turtleneck collar", "tall turtle collar"))
+        elif collar == "standing lapel":
             traits.append(
                 _t("neck", "standing lapel collar", "standing lapel collar", "upright lapels")
             )
-        else:
+        elif collar == "lapel":
             traits.append(_t("neck", "lapel collar", "lapel collar", "folded-down lapels"))
-    elif style == "Hood2Panels":
-        traits.append(_t("neck", "hood", "two-panel hood", "attached hood"))
-    return traits
+    if collar in ("hood", "turtleneck"):
+        return traits
+    shape = half["collar"]
+    front = _drawn_shape(shape["f_collar"], m.necklines.get(f"{at} front"))
+    back = _drawn_shape(shape["b_collar"], m.necklines.get(f"{at} back"))
+    keyword, phrases = NECKLINES[front]
+    if v["collar"]["fc_depth"] > DEEP_NECK:
+        keyword, phrases = f"deep {keyword}", tuple(f"deep {p}" for p in phrases)
+    neck = [_t("neck", keyword, *phrases)]
+    if collar is None and (back != front or v["collar"]["bc_depth"] > DEEP_NECK):
+        keyword, phrases = BACKS[back]
+        if v["collar"]["bc_depth"] > DEEP_NECK:
+            keyword, phrases = f"low {keyword}", tuple(f"low {p}" for p in phrases)
+        neck.append(_t("neck", keyword, *phrases))
+    if side is None:
+        if shape["width"] > WIDE_NECK:
+            neck.append(_t("neck", "wide neck opening", "wide neck opening", "broad neck opening"))
+        elif shape["width"] < 0:
+            neck.append(
+                _t("neck", "narrow neck opening", "narrow neck opening", "small neck opening")
+            )
+    return traits + (neck if side is None else [_sided(t, side) for t in neck])
 
 
-def _sleeve_traits(s: dict) -> tuple[list[Trait], str | None]:
-    if s["sleeveless"]:
+def _sleeve_traits(s: dict, measured, length: str | None) -> tuple[list[Trait], str | None]:
+    """Sleeve traits of one half: the shape from the design, the length word from
+    the measured reach (``length``), the cuff where the pattern has one."""
+    if s["sleeveless"] or measured is None:
         keyword, phrases = _ARMHOLES[s["armhole_shape"]]
         return [
             _t("sleeve", "sleeveless", "sleeveless cut", "no sleeves"),
             _t("sleeve", keyword, *phrases),
         ], None
-    length = band(s["length"], SLEEVE_LENGTHS)
     noun = "cap sleeves" if length == "cap" else f"{length} sleeves"
     traits = [_t("sleeve", noun, noun, noun.replace("sleeves", "set-in sleeves"))]
     if s["end_width"] < SLEEVE_END[0]:
@@ -318,14 +466,14 @@ def _sleeve_traits(s: dict) -> tuple[list[Trait], str | None]:
         traits.append(
             _t("sleeve", "standing shoulders", "standing shoulders", "raised structured shoulders")
         )
-    if s["cuff"]["type"]:
+    if measured.cuff and s["cuff"]["type"]:
         keyword, phrases = CUFFS[s["cuff"]["type"]]
         traits.append(_t("sleeve", keyword, *phrases))
     return traits, length
 
 
-def _skirt_traits(v: dict, bottom: str) -> tuple[list[Trait], str]:
-    length = band(_bottom_length(v, bottom), SKIRT_LENGTHS)
+def _skirt_traits(v: dict, bottom: str, m: Measures) -> tuple[list[Trait], str]:
+    length = band(_measured_bottom(v, bottom, m), SKIRT_LENGTHS)
     noun_kw, nouns = SKIRT_NOUNS[bottom]
     if bottom == "GodetSkirt" and v["godet-skirt"]["base"] == "PencilSkirt":
         noun_kw, nouns = (
@@ -418,9 +566,9 @@ def _skirt_traits(v: dict, bottom: str) -> tuple[list[Trait], str]:
     return traits, length
 
 
-def _pants_traits(v: dict) -> tuple[list[Trait], str]:
+def _pants_traits(v: dict, m: Measures) -> tuple[list[Trait], str]:
     p = v["pants"]
-    length = band(p["length"], PANTS_LENGTHS)
+    length = band(_measured_bottom(v, "Pants", m), PANTS_LENGTHS)
     noun = "shorts" if length in ("short", "knee-length") else "trousers"
     kw = {"short": "shorts", "knee-length": "knee-length shorts"}.get(length, f"{length} trousers")
     syn = {"short": "short shorts", "knee-length": "bermuda shorts"}.get(length, f"{length} pants")
@@ -431,7 +579,7 @@ def _pants_traits(v: dict) -> tuple[list[Trait], str]:
         traits.append(_t("bottom", "tapered legs", "legs tapering to the hem", "tapered legs"))
     elif p["flare"] > PANTS_FLARE[1]:
         traits.append(_t("bottom", "flared legs", "flared legs", "bell-bottom flare"))
-    if p["cuff"]["type"]:
+    if p["cuff"]["type"] and "pants_cuff" in m.parts:
         keyword, phrases = CUFFS[p["cuff"]["type"]]
         traits.append(
             _t(
@@ -443,32 +591,60 @@ def _pants_traits(v: dict) -> tuple[list[Trait], str]:
     return traits, noun
 
 
-def traits(design: dict, space: DesignSpace | None = None) -> tuple[str, list[Trait], dict]:
-    """Title, traits and facts of a design (any form ``space.to_values`` reads).
+def traits(
+    design: dict,
+    space: DesignSpace | None = None,
+    measures: Measures | None = None,
+    *,
+    pattern=None,
+    body=None,
+) -> tuple[str, list[Trait], dict]:
+    """Title, traits and facts of a design (any form ``space.to_values`` reads) as
+    its pattern is worn: ``measures`` of its pattern, else measured on ``pattern``,
+    else on the pattern the design builds to (on ``body``).
 
     Raises ``DesignError`` for a faulty design or one with no parts at all.
     """
+    from aipparel.data.measure import measure
+    from aipparel.garments import GarmentError, build
+
     v = (space or _default_space()).to_values(design)
     upper, bottom, wb = v["meta"]["upper"], v["meta"]["bottom"], v["meta"]["wb"]
     if not (upper or bottom or wb):
         raise DesignError("meta", "empty garment: upper, bottom and wb are all null")
+    if measures is None:
+        if pattern is None:
+            try:
+                pattern = build(v, body)
+            except GarmentError as err:
+                raise DesignError("meta", f"cannot build the design to measure it: {err}") from None
+        measures = measure(pattern, body)
+    m = measures
     out: list[Trait] = []
-    facts: dict[str, Any] = {"upper": upper, "bottom": bottom, "strapless": False, "sleeves": None}
+    facts: dict[str, Any] = {
+        "upper": upper,
+        "bottom": bottom,
+        "strapless": False,
+        "sleeves": None,
+        "measures": m,
+    }
     if upper:
-        top, top_facts = _top_traits(v)
+        top, top_facts = _top_traits(v, m)
         out += top
         facts.update(top_facts)
-    if wb:
+    if wb and "waistband" in m.parts:
         width = v["waistband"]["width"]
         size = "wide " if width > WIDE_BAND[1] else "narrow " if width < WIDE_BAND[0] else ""
         kind = "fitted" if wb == "FittedWB" else "straight"
         kw = f"{size}{kind} waistband"
         out.append(_t("waist", kw, kw, f"{size}{kind} waist band", head=True))
     if bottom == "Pants":
-        bt, facts["bottom_length"] = _pants_traits(v)
+        bt, facts["bottom_length"] = _pants_traits(v, m)
+        facts["bottom_band"] = band(_measured_bottom(v, bottom, m), PANTS_LENGTHS)
         out += bt
     elif bottom:
-        bt, facts["bottom_length"] = _skirt_traits(v, bottom)
+        bt, facts["bottom_length"] = _skirt_traits(v, bottom, m)
+        facts["bottom_band"] = facts["bottom_length"]
         out += bt
     if bottom and not (upper == "FittedShirt") and _bottom_rise(v, bottom) < LOW_RISE:
         out.append(_t("bottom", "low rise", "low-rise waistline", "low-slung waist"))
@@ -479,41 +655,49 @@ def traits(design: dict, space: DesignSpace | None = None) -> tuple[str, list[Tr
 def _title(v: dict, facts: dict, out: list[Trait]) -> str:
     upper, bottom = facts["upper"], facts["bottom"]
     lead = ""
+    kw = facts["keywords"]
     if upper:
         if facts["strapless"]:
             lead = "strapless "
-        elif facts["sleeves"] is None:
+        elif facts["sleeves"] is None and not any("single sleeve" == k for k in kw):
             lead = "sleeveless "
         else:
-            lead = _SLEEVE_TITLES[facts["sleeves"]] + " "
-        if "one-shoulder" in facts["keywords"]:
+            lead = _SLEEVE_TITLES.get(facts["sleeves"], "") + " " if facts["sleeves"] else ""
+        if "one-shoulder" in kw:
             lead = "one-shoulder " + ("" if facts["sleeves"] is None else lead)
-        if "single sleeve" in facts["keywords"]:
+        if "single sleeve" in kw:
             lead = "one-sleeve "
-        if "hood" in facts["keywords"]:
+        elif len(facts.get("sleeve_sides", ())) == 2 and any(
+            k.endswith(" on the left") and "sleeve" in k for k in kw
+        ):
+            lead = "asymmetric-sleeve "
+        if "hood" in kw:
             lead += "hooded "
-    fit = "fitted" if facts.get("fitted") else "loose"
+    fit = "fitted " if facts.get("fitted") else "loose " if facts.get("loose") else ""
     heads = {t.part: t.keyword for t in out if t.head}
+    heads["bottom_length"] = facts.get("bottom_length", "")
     if upper and bottom == "Pants":
-        return f"{lead}{fit} jumpsuit with {heads['bottom']}"
+        return f"{lead}{fit}jumpsuit with {heads['bottom']}"
     if upper and bottom:
-        return f"{lead}{fit} dress with {with_article(_skirt_phrase(v, bottom, heads))}"
+        return f"{lead}{fit}dress with {with_article(_skirt_phrase(v, bottom, heads))}"
     if upper:
         length = facts.get("shirt_length")
         noun = {"cropped": "crop top", "tunic-length": "tunic", "dress-length": "shirt dress"}.get(
             length, "fitted top" if facts.get("fitted") else "shirt"
         )
-        return f"{lead}{noun}"
+        if noun == "fitted top":
+            fit = ""
+        return f"{lead}{fit}{noun}"
     if bottom == "Pants":
         return heads["bottom"]
     if bottom:
         return _skirt_phrase(v, bottom, heads)
-    return heads["waist"]  # a lone waistband (GarmentCode rejects these as empty)
+    return heads.get("waist", "waistband")  # a lone waistband (GarmentCode rejects these as empty)
 
 
 def _skirt_phrase(v: dict, bottom: str, heads: dict[str, str]) -> str:
     """The length word and the skirt's head keyword, as in "midi circle skirt"."""
-    return f"{band(_bottom_length(v, bottom), SKIRT_LENGTHS)} {heads['bottom']}"
+    return f"{heads['bottom_length']} {heads['bottom']}"
 
 
 _SPACE: DesignSpace | None = None
