@@ -280,7 +280,7 @@ def _garment(
         missing.append(f"design: {why}")
     else:
         try:
-            title, found, _ = traits(design)
+            title, found, _ = traits(design, pattern=pattern)
             keywords = tuple(t.keyword for t in found)
         except DesignError:
             missing.append("title: design not understood")
@@ -349,14 +349,25 @@ def _garment(
         keywords=keywords,
         description=description,
         occasion=occasion,
-        edit_rule=_text(edit_text, "rule") if has_text else None,
-        edit_modification=None,
-        edit_forward=forward,
-        edit_reverse=reverse,
-        edited_design=None,
-        edited_specification=edited,
+        attributes=None,
         front_png=images[0],
         back_png=images[1],
+        image_frame=None,  # GarmentCodeData's own renders: their camera, not ours
+        edits=(
+            {
+                "rule": _text(edit_text, "rule"),
+                "modification": None,
+                "forward": forward,
+                "reverse": reverse,
+                "edited_design": None,
+                "edited_specification": edited,
+                "front_png": None,
+                "back_png": None,
+                "image_frame": None,
+            },
+        )
+        if has_text or edited is not None
+        else (),
     )
 
 

@@ -112,7 +112,8 @@ def make_body(measurements: Mapping | None = None) -> dict[str, float]:
         clean[str(key)] = float(value)
     missing = [k for k in REQUIRED if k not in clean]
     if missing:
-        raise BodyError(f"body: missing measurements {', '.join(missing)}")
+        more = f" and {len(missing) - 5} more" if len(missing) > 5 else ""
+        raise BodyError(f"body: missing measurements {', '.join(missing[:5])}{more}")
     bad = [k for k in REQUIRED if clean[k] <= 0]
     if bad:
         raise BodyError(f"body.{bad[0]}: must be positive, got {clean[bad[0]]}")
@@ -123,11 +124,30 @@ def make_body(measurements: Mapping | None = None) -> dict[str, float]:
 
 
 def load_body(path: str | os.PathLike) -> dict[str, float]:
-    """Read a body YAML in GarmentCode's schema (``body:`` mapping of measurements)."""
+    """Read a body YAML in GarmentCode's schema (``body:`` mapping of measurements).
+
+    Every fault is one :class:`BodyError` line naming the file (and the line of a
+    YAML syntax error, or the measurement at fault).
+    """
     try:
         data = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as err:
-        raise BodyError(f"{path}: cannot read body file: {' '.join(str(err).split())}") from None
+    except FileNotFoundError:
+        raise BodyError(f"{path}: cannot read body file: file not found") from None
+    except OSError as err:
+        raise BodyError(f"{path}: cannot read body file: {err.strerror or err}") from None
+    except UnicodeDecodeError as err:
+        raise BodyError(f"{path}: cannot read body file: not UTF-8 text ({err.reason})") from None
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark is not None else str(path)
+        problem = getattr(err, "problem", None) or "unreadable"
+        raise BodyError(
+            f"{where}: cannot read body file: invalid YAML: {' '.join(str(problem).split())}"
+        ) from None
+    if data is None:
+        raise BodyError(f"{path}: cannot read body file: the file is empty")
+    if isinstance(data, Mapping) and "body" in data and not isinstance(data["body"], Mapping):
+        raise BodyError(f"{path}: body: expected a mapping of measurements")
     try:
         return make_body(data)
     except BodyError as err:
