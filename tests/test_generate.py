@@ -209,18 +209,17 @@ def test_early_refusals_change_no_verdict(monkeypatch):
                 reasons.append(err.reason)
         return out, reasons
 
-    real, folded = shirt._refuse_folded, []
+    real, folded = shirt._folded, []
 
-    def counting(*torsos):
-        try:
-            real(*torsos)
-        except GarmentError:
-            folded.append(torsos)
-            raise
+    def counting(torso):
+        if real(torso):
+            folded.append(torso)
+            return True
+        return False
 
-    monkeypatch.setattr(shirt, "_refuse_folded", counting)
+    monkeypatch.setattr(shirt, "_folded", counting)
     early, reasons = verdicts()
-    monkeypatch.setattr(shirt, "_refuse_folded", lambda *torsos: None)
+    monkeypatch.setattr(shirt, "_folded", lambda torso: False)
     monkeypatch.setattr(shirt, "LENGTH_MARGIN", math.inf)
     late, _ = verdicts()
     assert early == late

@@ -67,12 +67,13 @@ def test_inverted_orientation_is_a_warning():
     assert f.panel == "skirt_front" and f.severity == "warning"
 
 
-def test_bow_tie_is_an_error_and_a_graze_is_a_sliver():
+def test_bow_tie_and_a_poking_notch_are_errors():
     verts = ((0.0, 0.0), (10.0, 10.0), (10.0, 0.0), (0.0, 10.0))
     bow = Panel("bow", verts, tuple(Edge(i, (i + 1) % 4) for i in range(4)), (0.0, 0.0, 10.0))
     (f,) = _codes(Pattern({"bow": bow}))["self_intersection"]
     assert f.severity == "error" and "edges 0 and 2 cross" in f.message
-    # a notch whose tip pokes 1 mm past the opposite side of a 100 cm^2 square: a 0.005 cm^2 sliver
+    # a notch whose tip pokes 1 mm past the opposite side of a 100 cm^2 square:
+    # a 0.005 cm^2 fold, but its edges cross (GarmentCode refuses it too)
     verts = (
         (0.0, 0.0),
         (10.0, 0.0),
@@ -82,15 +83,13 @@ def test_bow_tie_is_an_error_and_a_graze_is_a_sliver():
         (4.8, 10.0),
         (0.0, 10.0),
     )
-    graze = Panel("g", verts, tuple(Edge(i, (i + 1) % 7) for i in range(7)), (0.0, 0.0, 10.0))
-    codes = _codes(Pattern({"g": graze}))
-    assert "self_intersection" not in codes
-    (f,) = codes["outline_sliver"]
-    assert f.severity == "warning"
+    notch = Panel("g", verts, tuple(Edge(i, (i + 1) % 7) for i in range(7)), (0.0, 0.0, 10.0))
+    (f,) = _codes(Pattern({"g": notch}))["self_intersection"]
+    assert f.severity == "error" and "edges 0 and 3 cross" in f.message
     # the share folded over: a bow tie's two triangles (25 cm^2 each) cover 50 cm^2
-    # and its signed area cancels, so half of it is folded; the sliver's 0.005 cm^2
+    # and its signed area cancels, so half of it is folded; the notch's 0.005 cm^2
     assert fold_share(bow) == pytest.approx(0.5)
-    assert 0 < fold_share(graze) < FOLD_FRACTION
+    assert 0 < fold_share(notch) < FOLD_FRACTION
     assert fold_share(_rect("r", 10, 10)) == 0.0
 
 
@@ -101,7 +100,7 @@ def test_unlocated_crossings_give_the_same_codes():
     located, unlocated = validate(pattern), validate(pattern, locate=False)
     assert [f.code for f in located] == [f.code for f in unlocated]
     (f,) = [f for f in unlocated if f.code == "self_intersection"]
-    assert f.panel == "bow" and f.edge is None and "the outline crosses itself" in f.message
+    assert f.panel == "bow" and f.edge == 0 and "edges 0 and 2 cross" in f.message
 
 
 def test_panel_order_findings():

@@ -11,7 +11,8 @@ Errors: ``index_out_of_range``, ``too_few_vertices``, ``too_few_edges``,
 ``no_panels``.
 Warnings: ``stitch_length_mismatch`` (with the length ratio),
 ``inverted_orientation`` (the edge loop's normal points into the body),
-``outline_sliver`` (a self-crossing that folds under 0.5% of the panel's area),
+``outline_sliver`` (the flattened outline touches or crosses itself where
+GarmentCode's crossing test sees no crossing: a curve grazing its neighbour),
 ``unused_vertex``, ``panel_order_missing``, ``panel_order_duplicate``.
 """
 
@@ -26,6 +27,8 @@ import shapely
 
 from aipparel.pattern.errors import panel_path
 from aipparel.pattern.geometry import (
+    _controls,
+    arc_geometry,
     edge_length_bounds,
     edge_polyline,
     panel_edge_length,
@@ -41,7 +44,9 @@ LENGTH_RATIO_TOLERANCE = 1.05
 #: a loop's normal this much against the outward direction is "inverted"
 INVERTED_COSINE = -0.5
 ZERO_LENGTH = 1e-6  # cm
-#: a self-crossing outline folding more than this share of its area is an error
+#: a fold over this share of a panel's area: the builder refuses a top's torso
+#: folded this much before the rest is built (in all 859 of GarmentCode's 3,326
+#: attempts with such a fold, the panel's edges also cross by its test)
 FOLD_FRACTION = 0.005
 
 
@@ -157,7 +162,7 @@ def structural_errors(pattern: Pattern) -> list[Finding]:
 
 
 def _panel_geometry(
-    name: str, panel: Panel, locate: bool = True
+    name: str, panel: Panel, locate: bool = True, warnings: bool = True
 ) -> tuple[list[Finding], np.ndarray | None]:
     """Loop, zero-length, arc and self-intersection checks; the outline when usable."""
     out: list[Finding] = []
@@ -229,7 +234,7 @@ def _panel_geometry(
             )
         )
         return out, None
-    out.extend(_crossings(name, panel, outline, locate))
+    out.extend(_crossings(name, panel, outline, locate, warnings))
     return out, outline
 
 
@@ -246,41 +251,45 @@ def _distinct_points_below_3(outline: np.ndarray) -> bool:
     return not third.any()
 
 
-def _crossings(name: str, panel: Panel, outline: np.ndarray, locate: bool = True) -> list[Finding]:
-    """Where the outline crosses itself, judged by the area it folds over.
+def _crossings(
+    name: str, panel: Panel, outline: np.ndarray, locate: bool = True, warnings: bool = True
+) -> list[Finding]:
+    """Where the outline crosses itself.
 
-    A crossing that folds more than ``FOLD_FRACTION`` of the panel's area (a
-    bow-tie, an edge cutting through the panel) is an error. A sliver below it is
-    a warning: GarmentCode itself emits such slivers where a curve grazes a
-    neighbouring edge (4 of its 1,500 reference patterns, each under 1 cm^2) and
-    simulators cope with them.
+    Edges that cross by GarmentCode's test (:func:`crossing_edges`) are an
+    error: GarmentCode's sampler drops such designs (992 of the 3,326 attempts
+    behind the reference data; the builder finds the same 992). Any other
+    self-touching of the flattened outline is the warning ``outline_sliver``:
+    a curve grazing a neighbouring edge, crossing it only between the chord
+    points GarmentCode checks an arc by (20 panels of 4 of GarmentCode's own
+    1,500 accepted patterns, each under 1 cm^2).
     """
-    fold = _fold(outline)
+    base = panel_path(name)
+    pair = crossing_edges(panel)
+    if pair is not None:
+        return [
+            _err(
+                "self_intersection",
+                f"edges {pair[0]} and {pair[1]} cross",
+                name,
+                pair[0],
+                f"{base}.edges[{pair[0]}]",
+            )
+        ]
+    fold = _fold(outline) if warnings else None
     if fold is None:
         return []
     folded, covered = fold
     pair = _first_crossing(panel) if locate else None
-    what = f"edges {pair[0]} and {pair[1]} cross" if pair else "the outline crosses itself"
-    base = panel_path(name)
-    edge = pair[0] if pair else None
-    path = f"{base}.edges[{edge}]" if pair else base
-    if covered <= 0 or folded > FOLD_FRACTION * covered:
-        return [
-            _err(
-                "self_intersection",
-                f"{what}, folding {folded:.3g} cm^2 of {covered:.4g}",
-                name,
-                edge,
-                path,
-            )
-        ]
+    what = f"edges {pair[0]} and {pair[1]} touch" if pair else "the outline touches itself"
+    share = f"{100 * folded / covered:.3f}% of the panel" if covered > 0 else "no area"
     return [
         _warn(
             "outline_sliver",
-            f"{what}, a sliver of {folded:.3g} cm^2 ({100 * folded / covered:.3f}% of the panel)",
+            f"{what}, a sliver of {folded:.3g} cm^2 ({share}), no crossing by GarmentCode's test",
             name,
-            edge,
-            path,
+            pair[0] if pair else None,
+            f"{base}.edges[{pair[0]}]" if pair else base,
         )
     ]
 
@@ -304,9 +313,8 @@ def _fold(outline: np.ndarray) -> tuple[float, float] | None:
 
 
 def fold_share(panel: Panel) -> float:
-    """The share of a panel's covered area that its outline folds over itself:
-    0 for a simple outline; ``self_intersection`` is an error above
-    ``FOLD_FRACTION``."""
+    """The share of a panel's covered area that its (flattened) outline folds
+    over itself: 0 for a simple outline."""
     fold = _fold(panel_outline(panel))
     if fold is None:
         return 0.0
@@ -332,6 +340,257 @@ def _first_crossing(panel: Panel) -> tuple[int, int] | None:
                 touch = touch.difference(shapely.Point(panel.vertices[v]).buffer(1e-7))
             if not touch.is_empty:
                 return i, j
+    return None
+
+
+# --------------------------------------------------------------------------- crossings
+
+# GarmentCode refuses a sampled design when any panel's edges cross
+# (``Panel.is_self_intersecting`` in pygarment): every pair of edges is
+# intersected, a circular arc standing in as ARC_CHORDS straight chords, and a
+# meeting counts unless it is where one edge ends and the other begins (the two
+# parameters within END_TOLERANCE of 0 and 1). Lines are intersected exactly
+# (parallel ones never), a Bezier with a line through the roots of its distance
+# to it, two Beziers by halving both until their boxes shrink to a point.
+
+#: GarmentCode checks a circular arc as this many chords of equal angle
+ARC_CHORDS = 11
+#: a meeting this close (in both edges' parameters) to one edge's end and the
+#: other's start is the vertex they share, not a crossing
+END_TOLERANCE = 1e-4
+#: segments whose directions' cross product is this small (cm^2) are parallel
+PARALLEL = 1e-8
+#: a root of a Bezier's distance to a line with an imaginary part this small is real
+REAL_ROOT = 1e-8
+#: two Bezier pieces whose boxes are both this small (cm) and overlap meet
+MEET = 1e-6
+#: halvings two Beziers may take before they count as meeting (curves that
+#: run along each other for a stretch)
+BEZIER_BUDGET = 20_000
+
+#: (i, j) index pairs i < j of n pieces, by n
+_PAIRS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+#: Bernstein -> power basis (highest power first), by degree
+_POWER = {
+    2: np.array([[1.0, -2.0, 1.0], [-2.0, 2.0, 0.0], [1.0, 0.0, 0.0]]),
+    3: np.array(
+        [[-1.0, 3.0, -3.0, 1.0], [3.0, -6.0, 3.0, 0.0], [-3.0, 3.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]]
+    ),
+}
+
+
+def _pieces(panel: Panel) -> tuple[np.ndarray, list[int], list[tuple[int, list]]]:
+    """The straight pieces (an (N, 4) array of x0, y0, x1, y1), the edge of each,
+    and the Beziers (edge, control points as float pairs)."""
+    lines: list[tuple[float, float, float, float]] = []
+    line_edge: list[int] = []
+    beziers: list[tuple[int, list]] = []
+    vertices = panel.vertices
+    for i, e in enumerate(panel.edges):
+        (sx, sy), (ex, ey) = vertices[e.start], vertices[e.end]
+        c = e.curvature
+        if c is None:
+            lines.append((sx, sy, ex, ey))
+            line_edge.append(i)
+        elif isinstance(c, Circle):
+            arc = arc_geometry((sx, sy), (ex, ey), c.radius, c.large_arc, c.right)
+            (cx, cy), r = arc.center.tolist(), arc.radius
+            ax, ay = sx, sy
+            for k in range(1, ARC_CHORDS):
+                angle = arc.theta0 + arc.sweep * (k / ARC_CHORDS)
+                bx, by = cx + r * math.cos(angle), cy + r * math.sin(angle)
+                lines.append((ax, ay, bx, by))
+                ax, ay = bx, by
+            lines.append((ax, ay, ex, ey))
+            line_edge.extend([i] * ARC_CHORDS)
+        else:
+            beziers.append((i, _controls((sx, sy), (ex, ey), c)))
+    return np.array(lines, dtype=float).reshape(-1, 4), line_edge, beziers
+
+
+def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    pairs = _PAIRS.get(n)
+    if pairs is None:
+        pairs = _PAIRS[n] = np.triu_indices(n, 1)
+    return pairs
+
+
+def _shared_end(ta: float, tb: float) -> bool:
+    """Whether a meeting at parameters ``ta``, ``tb`` is one edge's end on the other's start."""
+    lo, hi = (ta, tb) if ta <= tb else (tb, ta)
+    return lo < END_TOLERANCE and hi > 1 - END_TOLERANCE
+
+
+def _lines_cross(lines: np.ndarray) -> tuple[int, int] | None:
+    """The first two straight pieces that meet other than at a shared end."""
+    if len(lines) < 2:
+        return None
+    from aipparel.pattern.crossing_kernel import first_line_crossing
+
+    i, j = first_line_crossing(lines, PARALLEL, END_TOLERANCE)
+    return None if i < 0 else (i, j)
+
+
+def lines_cross_numpy(lines: np.ndarray) -> tuple[int, int] | None:
+    """:func:`_lines_cross` in numpy (the formulas the compiled loop runs; the
+    tests compare the two)."""
+    if len(lines) < 2:
+        return None
+    i, j = _pairs(len(lines))
+    lo = np.minimum(lines[:, :2], lines[:, 2:])
+    hi = np.maximum(lines[:, :2], lines[:, 2:])
+    near = np.flatnonzero(((lo[i] <= hi[j]) & (lo[j] <= hi[i])).all(axis=1))
+    i, j = i[near], j[near]
+    start = lines[:, :2]
+    d = lines[:, 2:] - start
+    di, dj, w = d[i], d[j], start[j] - start[i]
+    den = di[:, 0] * dj[:, 1] - di[:, 1] * dj[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ti = (w[:, 0] * dj[:, 1] - w[:, 1] * dj[:, 0]) / den
+        tj = (w[:, 0] * di[:, 1] - w[:, 1] * di[:, 0]) / den
+    meet = (np.abs(den) > PARALLEL) & (ti >= 0) & (ti <= 1) & (tj >= 0) & (tj <= 1)
+    first, last = np.minimum(ti, tj), np.maximum(ti, tj)
+    hits = np.flatnonzero(meet & ~((first < END_TOLERANCE) & (last > 1 - END_TOLERANCE)))
+    if len(hits) == 0:
+        return None
+    k = hits[0]
+    return int(i[k]), int(j[k])
+
+
+def _bezier_meets_line(cp: list, line) -> bool:
+    """Whether a Bezier meets a straight piece other than at a shared end."""
+    x0, y0, x1, y1 = line
+    dx, dy = x1 - x0, y1 - y0
+    length = math.hypot(dx, dy)
+    # the controls in the line's frame: along it (x) and to its left (y)
+    ys = [(dx * (py - y0) - dy * (px - x0)) / length for px, py in cp]
+    low, high = min(ys), max(ys)
+    if low > 0 or high < 0:
+        return False  # the curve lies in its controls' hull, off the line
+    xs = [(dx * (px - x0) + dy * (py - y0)) / length for px, py in cp]
+    if min(xs) > length or max(xs) < 0:
+        return False
+    degree = len(cp) - 1
+    inner = ys[1:-1]
+    for end, t in ((0, 0.0), (degree, 1.0)):
+        other = ys[degree - end]
+        if ys[end] == 0 and (min(inner) > 0 and other > 0 or max(inner) < 0 and other < 0):
+            # only this end of the curve is on the line (its other controls are
+            # all on one side): the one meeting, unless it misses the segment
+            x = xs[end]
+            return 0 <= x <= length and not _shared_end(t, x / length)
+    for root in np.roots(_POWER[degree] @ np.array(ys)).tolist():
+        t = root.real
+        if abs(root.imag) >= REAL_ROOT or not 0 <= t <= 1:
+            continue
+        u = 1 - t
+        if degree == 2:
+            x = u * u * xs[0] + 2 * u * t * xs[1] + t * t * xs[2]
+        else:
+            x = u * u * u * xs[0] + 3 * u * t * (u * xs[1] + t * xs[2]) + t * t * t * xs[3]
+        if 0 <= x <= length and not _shared_end(t, x / length):
+            return True
+    return False
+
+
+def _halves(cp: list) -> tuple[list, list]:
+    """De Casteljau's split of a Bezier at t = 1/2."""
+    if len(cp) == 3:
+        (ax, ay), (bx, by), (cx, cy) = cp
+        abx, aby, bcx, bcy = (ax + bx) / 2, (ay + by) / 2, (bx + cx) / 2, (by + cy) / 2
+        m = ((abx + bcx) / 2, (aby + bcy) / 2)
+        return [cp[0], (abx, aby), m], [m, (bcx, bcy), cp[2]]
+    (ax, ay), (bx, by), (cx, cy), (dx, dy) = cp
+    abx, aby, bcx, bcy = (ax + bx) / 2, (ay + by) / 2, (bx + cx) / 2, (by + cy) / 2
+    cdx, cdy = (cx + dx) / 2, (cy + dy) / 2
+    abcx, abcy, bcdx, bcdy = (abx + bcx) / 2, (aby + bcy) / 2, (bcx + cdx) / 2, (bcy + cdy) / 2
+    m = ((abcx + bcdx) / 2, (abcy + bcdy) / 2)
+    return [cp[0], (abx, aby), (abcx, abcy), m], [m, (bcdx, bcdy), (cdx, cdy), cp[3]]
+
+
+def _box(cp: list) -> tuple[float, float, float, float]:
+    if len(cp) == 3:
+        (ax, ay), (bx, by), (cx, cy) = cp
+        return min(ax, bx, cx), min(ay, by, cy), max(ax, bx, cx), max(ay, by, cy)
+    (ax, ay), (bx, by), (cx, cy), (dx, dy) = cp
+    return min(ax, bx, cx, dx), min(ay, by, cy, dy), max(ax, bx, cx, dx), max(ay, by, cy, dy)
+
+
+def _apart(corner: tuple, before: list, after: list) -> bool:
+    """Whether a line through ``corner`` has the controls ``before`` (of the
+    curve ending there) strictly on one side and ``after`` (of the curve
+    starting there) strictly on the other: then the curves, each in its
+    controls' hull, meet at the corner only. The line's normal is the
+    difference of the two curves' directions away from the corner."""
+    px, py = corner
+    ax, ay = next((q for q in reversed(before) if q != corner), corner)
+    bx, by = next((q for q in after if q != corner), corner)
+    la, lb = math.hypot(ax - px, ay - py), math.hypot(bx - px, by - py)
+    if la == 0 or lb == 0:
+        return False
+    nx, ny = (ax - px) / la - (bx - px) / lb, (ay - py) / la - (by - py) / lb
+    return all(
+        nx * (qx - px) + ny * (qy - py) > 0 for qx, qy in before if (qx, qy) != corner
+    ) and all(nx * (qx - px) + ny * (qy - py) < 0 for qx, qy in after if (qx, qy) != corner)
+
+
+def _beziers_meet(cpa: list, cpb: list) -> bool:
+    """Whether two Beziers meet other than at a shared end: both are halved
+    while their control boxes overlap, until the boxes are points."""
+    todo = [(cpa, 0.0, 1.0, cpb, 0.0, 1.0)]
+    steps = 0
+    tol = END_TOLERANCE
+    a_then_b = cpa[-1] == cpb[0]  # a ends where b starts
+    b_then_a = cpb[-1] == cpa[0]
+    while todo:
+        a, a0, a1, b, b0, b1 = todo.pop()
+        if (a1 < tol and b0 > 1 - tol) or (a0 > 1 - tol and b1 < tol):
+            continue  # all of it is the shared end
+        if a_then_b and a1 == 1.0 and b0 == 0.0 and _apart(cpb[0], a, b):
+            continue
+        if b_then_a and b1 == 1.0 and a0 == 0.0 and _apart(cpa[0], b, a):
+            continue
+        steps += 1
+        if steps > BEZIER_BUDGET:
+            return True
+        ax0, ay0, ax1, ay1 = _box(a)
+        bx0, by0, bx1, by1 = _box(b)
+        if ax0 > bx1 or bx0 > ax1 or ay0 > by1 or by0 > ay1:
+            continue
+        if max(ax1 - ax0, ay1 - ay0, bx1 - bx0, by1 - by0) < MEET:
+            if not _shared_end((a0 + a1) / 2, (b0 + b1) / 2):
+                return True
+            continue
+        am, bm = (a0 + a1) / 2, (b0 + b1) / 2
+        (al, ar), (bl, br) = _halves(a), _halves(b)
+        todo += [(al, a0, am, bl, b0, bm), (al, a0, am, br, bm, b1)]
+        todo += [(ar, am, a1, bl, b0, bm), (ar, am, a1, br, bm, b1)]
+    return False
+
+
+def crossing_edges(panel: Panel) -> tuple[int, int] | None:
+    """Two edges of the panel that cross by GarmentCode's test (see above), or
+    None. The panel must have no zero-length edge."""
+    lines, line_edge, beziers = _pieces(panel)
+    pair = _lines_cross(lines)
+    if pair is not None:
+        a, b = line_edge[pair[0]], line_edge[pair[1]]
+        return (a, b) if a <= b else (b, a)
+    if not beziers:
+        return None
+    lo = np.minimum(lines[:, :2], lines[:, 2:])
+    hi = np.maximum(lines[:, :2], lines[:, 2:])
+    for k, (edge, cp) in enumerate(beziers):
+        x0, y0, x1, y1 = _box(cp)
+        near = ((lo[:, 0] <= x1) & (lo[:, 1] <= y1) & (hi[:, 0] >= x0) & (hi[:, 1] >= y0)).tolist()
+        for m, close in enumerate(near):
+            if close and _bezier_meets_line(cp, lines[m].tolist()):
+                other = line_edge[m]
+                return (edge, other) if edge <= other else (other, edge)
+        for other, cq in beziers[k + 1 :]:
+            qx0, qy0, qx1, qy1 = _box(cq)
+            if qx0 <= x1 and x0 <= qx1 and qy0 <= y1 and y0 <= qy1 and _beziers_meet(cp, cq):
+                return (edge, other) if edge <= other else (other, edge)
     return None
 
 
@@ -461,9 +720,9 @@ def validate(pattern: Pattern, warnings: bool = True, locate: bool = True) -> li
     """All findings in a stable order: per panel (file order), stitches, panel_order.
 
     ``warnings=False`` skips the checks that can only warn (orientation, stitched
-    lengths): the same errors, about twice as fast, for when only validity counts.
-    ``locate=False`` does not look for the two edges of a self-crossing outline
-    (which costs more than finding that it crosses): its finding names the panel
+    lengths, slivers): the same errors, about twice as fast, for when only
+    validity counts. ``locate=False`` does not look for the two edges of a
+    sliver (a crossing names its edges either way): its warning names the panel
     only. The codes found are the same either way.
     """
     structure = structural_errors(pattern)
@@ -474,7 +733,7 @@ def validate(pattern: Pattern, warnings: bool = True, locate: bool = True) -> li
         findings.extend(_panel_structure(name, panel))
         if name in broken or not panel.edges:
             continue
-        geo, outline = _panel_geometry(name, panel, locate)
+        geo, outline = _panel_geometry(name, panel, locate, warnings)
         findings.extend(geo)
         if outline is not None:
             usable.add(name)
@@ -499,6 +758,7 @@ def summarize(findings: list[Finding]) -> dict[str, int]:
 __all__ = [
     "FOLD_FRACTION",
     "Finding",
+    "crossing_edges",
     "fold_share",
     "is_valid",
     "structural_errors",

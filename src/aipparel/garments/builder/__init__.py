@@ -154,10 +154,11 @@ def assemble(
     """Build and join the parts of a checked design: (parts, seams between them,
     total length).
 
-    The top's torso is cut first and refused if it folds over itself; then the
-    bottom and the waistband are built (nothing in them depends on the top), so
-    that with ``length_limit`` a top that makes the garment clearly longer than
-    that is refused before its sleeves and collar are made."""
+    The top's torso is cut first and checked for folds; then the bottom and
+    the waistband are built (nothing in them depends on the top), so that with
+    ``length_limit`` a top that makes the garment clearly longer than that is
+    refused before its sleeves and collar are made, and a folded torso after
+    that length check (GarmentCode's order: length, then panels)."""
     meta = d["meta"]
     upper, wb, bottom = meta["upper"], meta["wb"], meta["bottom"]
     start = lower = band = None
@@ -241,7 +242,8 @@ def build_values(d: Mapping, body: Mapping | str | os.PathLike | None = None) ->
     stitches = [st for p in parts for st in p.stitches] + seams
     resolved = tuple(resolve(st) for st in stitches)
     pattern = Pattern(panels, resolved, tuple(garmentcode_panel_order(panels)))
-    # GarmentCode's sampler drops designs with a self-intersecting panel
+    # GarmentCode's sampler drops designs with a self-intersecting panel (two
+    # edges that cross by its own test: validate's self_intersection)
     for finding in validate(pattern, warnings=False, locate=False):
         if finding.severity == "error":
             kind = "self-intersecting" if finding.code == "self_intersection" else "invalid"

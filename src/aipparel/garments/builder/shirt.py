@@ -12,8 +12,9 @@ same numbers, so the left half is the right half's renamed copy
 
 A top is built in two stages (:func:`start_shirt`, then ``.finish()``): the
 right half's torso is cut for its armhole and neckline and checked for folds
-first, so that the builder makes the garment's other parts only for a top that
-can be made.
+first; ``.finish()`` checks the top's length, then refuses a folded torso
+(GarmentCode checks the length before the panels), so that the sleeves and
+collar are made only for a top that can be made.
 
 One half, in order (the order matters: stitches split edges as they are made):
 
@@ -38,9 +39,9 @@ One half, in order (the order matters: stitches split edges as they are made):
 3. Otherwise: the sleeve's front and back armhole shapes are cut into the
    panels' shoulder corners (:func:`cut_corner.cut_corner`), then the collar's
    front and back neckline shapes into the neck corners. Neither shape depends
-   on the sleeve's or the collar's panels, so a torso these cuts fold over
-   itself (or a top already too long for the garment) is refused here, before
-   those panels and their fitted curves are made. Then, with a sleeve, its
+   on the sleeve's or the collar's panels, so a top already too long for the
+   garment, or else a torso these cuts fold over itself, is refused here,
+   before those panels and their fitted curves are made. Then, with a sleeve, its
    ``in`` interface is stitched to the armhole (front part reversed in order
    and direction, back part reversed in order) and the sleeve is placed against
    it, tops aligned, ``-1 - arm_pose_angle / 10`` cm away; the armhole edges are
@@ -252,16 +253,17 @@ def _attach_collar(name: str, collar: Part, front: Torso, back: Torso, cuts, hal
         seg.label = f"{name}_collar"
 
 
-def _refuse_folded(*torsos: Torso) -> None:
-    """Refuse now a torso whose armhole or neckline cut folded it clearly over
-    itself (:data:`FOLD_MARGIN` times the share ``validate`` allows): the final
-    check on the whole pattern would refuse it too, and the rest of the garment
-    need not be built. Closer cases are left to the final check, which sees the
+def _folded(torso: Torso) -> bool:
+    """Whether the armhole or neckline cut folded a torso clearly over itself
+    (:data:`FOLD_MARGIN` times the share ``validate`` allows): the final check
+    on the whole pattern would refuse it too, so the rest of the garment need
+    not be built. Closer cases are left to the final check, which sees the
     edges after the seams have split them."""
-    for torso in torsos:
-        if fold_share(torso.draft.to_panel()) > FOLD_MARGIN * FOLD_FRACTION:
-            name = torso.draft.name
-            raise GarmentError(f"rejected: self-intersecting panel {name} (self_intersection)")
+    return fold_share(torso.draft.to_panel()) > FOLD_MARGIN * FOLD_FRACTION
+
+
+def _self_intersecting(name: str) -> GarmentError:
+    return GarmentError(f"rejected: self-intersecting panel {name} (self_intersection)")
 
 
 @dataclass
@@ -276,15 +278,18 @@ class HalfStart:
     back: Torso
     half: Half
     cuts: tuple | None = None  # (armhole, armhole cuts, neckline cuts); None: strapless
+    #: the torso panel the cuts folded over itself (refused once the length is checked)
+    folded: str | None = None
 
 
 def start_half(
     name: str, body: dict, design: dict, fitted: bool, check_folds: bool = True
 ) -> HalfStart:
     """A bodice half's torso panels, cut for the armhole and the neckline, and
-    refused if a cut folded a panel clearly over itself. ``check_folds=False``
-    skips that check (a symmetric top's left half folds exactly where its right
-    half does)."""
+    checked for a cut that folded a panel clearly over itself (``folded``;
+    :func:`finish_half` refuses it after the length check, GarmentCode's
+    order). ``check_folds=False`` skips that check (a symmetric top's left
+    half folds exactly where its right half does)."""
     if fitted:
         front, back = fitted_front(f"{name}_ftorso", body), fitted_back(f"{name}_btorso", body)
     else:
@@ -301,19 +306,20 @@ def start_half(
         _strapless(body, d, front, back)
         return start
     # the torso is cut for the armhole and the neckline first: a torso that
-    # folds over itself is refused before the sleeve's and the hood's fitted
-    # curves are made
+    # folds over itself is refused (after the length check) before the
+    # sleeve's and the hood's fitted curves are made
     arm = armhole(body, d, front.get_width, back.get_width)
     f_neck, b_neck = neckline_shapes(d)
-    # the front first: a front that folds is refused before the back is cut
+    # the front first: a folded front is the one named (the back is cut all
+    # the same: the top's length is the cut back's height)
     f_arm = _cut(front, arm.interfaces["in_front_shape"].segs, "shoulder_corner")
     f_neck_cut = _cut(front, f_neck, "collar_corner")
-    if check_folds:
-        _refuse_folded(front)
+    if check_folds and _folded(front):
+        start.folded = front.draft.name
     b_arm = _cut(back, arm.interfaces["in_back_shape"].segs, "shoulder_corner")
     b_neck_cut = _cut(back, b_neck, "collar_corner")
-    if check_folds:
-        _refuse_folded(back)
+    if check_folds and start.folded is None and _folded(back):
+        start.folded = back.draft.name
     start.cuts = (arm, (f_arm, b_arm), (f_neck_cut, b_neck_cut))
     return start
 
@@ -321,16 +327,22 @@ def start_half(
 def finish_half(start: HalfStart, max_length: float | None = None) -> Half:
     """The rest of a bodice half: sleeve, collar and seams. ``max_length``:
     refuse the half first if its cut back panel is clearly longer (the top's
-    length is that panel's height; the seams sewn later only split its edges)."""
+    length is that panel's height; the seams sewn later only split its edges),
+    then if a cut folded a torso panel (GarmentCode checks the length before
+    the panels; a folded top longer than ``max_length`` at all is refused for
+    its length)."""
     name, body, d, front, back, half = (
         start.name, start.body, start.design, start.front, start.back, start.half
     )  # fmt: skip
     if start.cuts is not None:
-        if max_length is not None and back.draft.length() > max_length + LENGTH_MARGIN:
+        margin = 0.0 if start.folded else LENGTH_MARGIN
+        if max_length is not None and back.draft.length() > max_length + margin:
             raise GarmentError(
                 "rejected: total length reaches below the floor (the top alone is "
                 f"{back.draft.length():.1f} cm of at most {max_length:.1f} cm)"
             )
+        if start.folded:
+            raise _self_intersecting(start.folded)
         arm, arm_cuts, neck_cuts = start.cuts
         _attach_sleeve(name, body, d, sleeve_part(name, body, d, arm), front, back, arm_cuts, half)
         _attach_collar(name, build_collar(name, body, d), front, back, neck_cuts, half)
@@ -430,8 +442,8 @@ class ShirtStart:
 
 def start_shirt(body: dict, design: dict, fitted: bool) -> ShirtStart:
     """The first stage of a top: its right half's torso cut and checked for
-    folds, so that the garment's other parts are built only for a top that can
-    be made. ``.finish()`` builds the rest."""
+    folds. ``.finish()`` checks the length, refuses a folded torso and builds
+    the rest."""
     right_d = design
     if design["left"]["enable_asym"]:
         right_d = copy_values(design)
