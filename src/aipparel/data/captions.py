@@ -127,7 +127,9 @@ def caption(
     m = measure(pattern, body)
     title, items, facts = traits(design, space, m)
     seams = phrasing.construction(m.roles, pattern.stitches, rng)
-    phrased = phrasing.describe(title, items, facts, rng, seams=seams, style=style)
+    phrased = phrasing.describe(
+        title, items, facts, rng, seams=seams, style=style, n_panels=len(pattern.panels)
+    )
     name = rng.choice(phrasing.names(facts, items))
     occ_text, occ = occasions.occasion(name, facts, {t.keyword for t in items}, rng)
     attrs = {

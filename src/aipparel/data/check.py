@@ -244,11 +244,11 @@ def claims(text: str) -> list[Claim]:
         for m in re.finditer(rf"\b(?:{words})\b", t):
             add("top_len", band, m)
     nouns = {
-        "dress": r"(?<!shirt )(?:dress|gown|frock|sundress)(?!-length)",
+        "dress": r"(?<!shirt )(?:dress|gown|frock|sundress)(?!-length| code)",
         "jumpsuit": r"jumpsuit|playsuit|romper|all-in-one|one-piece",
         "skirt": r"skirts?|miniskirt",
         "trousers": r"trousers|pants|slacks|shorts|bermudas|capris|culottes|flares|bell-bottoms",
-        "top": r"top(?! edge| half| part)|shirt|tee|t-shirt|blouse|tunic|bodice|hoodie",
+        "top": r"top(?! edge| half| part| seam)|shirt|tee|t-shirt|blouse|tunic|bodice|hoodie",
     }
     for noun, words in nouns.items():
         for m in re.finditer(rf"\b(?:{words})\b", t):

@@ -262,6 +262,7 @@ class Measures:
     top_hem_y: float | None = None
     top_length: float | None = None  # x waist_line from the shirt top
     bottom: str | None = None  # "skirt" / "pants"
+    bottom_top_y: float | None = None  # height of the seam the bottom hangs from
     bottom_hem_y: float | None = None
     bottom_length: float | None = None  # below the hip line, x leg length
     sleeves: Mapping[str, Sleeve | None] = field(default_factory=dict)
@@ -302,6 +303,7 @@ def measure(pattern: Pattern, body: Mapping[str, float] | None = None) -> Measur
         roots = _bottom_roots(geo, bottoms, roles)
         if roots:
             hem = min(_hang(geo, roots, bottoms).values())
+            out["bottom_top_y"] = max(float(a[1].max()) for a in roots.values())
             out["bottom_hem_y"] = hem
             out["bottom_length"] = lm.below_hip(hem)
         out["n_godets"] = sum(1 for n in bottoms if roles[n] == "godet" and "front" in n) + sum(

@@ -73,7 +73,11 @@ def names(facts: Mapping, traits: list[Trait]) -> tuple[str, ...]:
     if upper and bottom:
         out += ["dress", "frock"]
         if length in ("maxi", "floor-length"):
-            out += ["gown", "long dress", "maxi dress" if length == "maxi" else "floor-length dress"]
+            out += [
+                "gown",
+                "long dress",
+                "maxi dress" if length == "maxi" else "floor-length dress",
+            ]
             if fitted and kw & {"full flare", "very full flare", "flared"}:
                 out.append("ball gown")
         if length == "midi":
@@ -92,9 +96,14 @@ def names(facts: Mapping, traits: list[Trait]) -> tuple[str, ...]:
             out += ["sheath dress", "pencil dress"]
         if bottom == "SkirtLevels":
             out.append("tiered dress")
-        if fitted and bottom in ("SkirtCircle", "AsymmSkirtCircle") and length in (
-            "mini",
-            "knee-length",
+        if (
+            fitted
+            and bottom in ("SkirtCircle", "AsymmSkirtCircle")
+            and length
+            in (
+                "mini",
+                "knee-length",
+            )
         ):
             out.append("skater dress")
         if hood:
@@ -168,7 +177,7 @@ _SYNONYMS: dict[str, tuple[str, ...]] = {
     "scoop neckline": ("scoop neck", "scooped neckline"),
     "trapezoid neckline": ("trapezoid neck", "angular trapezoid neckline"),
     "curvy neckline": ("curvy neck", "wavy neckline"),
-    "sweetheart-curve neckline": ("sweetheart-style neckline", "sweetheart curve at the neck"),
+    "sweetheart-curve neckline": ("sweetheart-style neckline", "sweetheart-curve neck"),
     "sleeveless": ("no sleeves", "bare arms", "a sleeveless cut"),
     "cap sleeves": ("cap sleeves", "tiny cap sleeves", "cap-sleeved"),
     "short sleeves": ("short sleeves", "short-sleeved", "short sleeve", "short-sleeve"),
@@ -194,6 +203,28 @@ _SYNONYMS: dict[str, tuple[str, ...]] = {
     "flared legs": ("flared legs", "flares at the hem", "bell-bottom legs"),
     "tapered legs": ("tapered legs", "slim-fit legs", "legs that narrow to the ankle"),
     "low rise": ("low rise", "low-rise", "low waist", "hip-hugging waist"),
+    "curved armholes": ("curved armholes", "softly curved arm openings", "rounded arm openings"),
+    "square armholes": ("square armholes", "square-cut arm openings", "square-cornered armholes"),
+    "angled armholes": ("angled armholes", "slanted arm openings", "angled arm openings"),
+    "wide neck opening": ("wide neckline", "broad neck", "wide-open neck"),
+    "narrow neck opening": ("narrow neckline", "close neck", "small neck"),
+    "flared top hem": ("flared hem", "hem that widens", "swingy hem"),
+    "tapered top hem": ("tapered hem", "hem that narrows", "nipped-in hem"),
+    "hem cut-out": ("hem cut-out", "cut-out in the hem", "notch at the hem"),
+    "high-low hem": ("high-low hem", "hem that dips at the back", "dipped hem"),
+    "slightly uneven hem": ("uneven hem", "asymmetric hemline", "off-kilter hem"),
+    "side hem cuts": ("side hem cuts", "cut-away sides at the hem", "curved side cut-outs"),
+    "curved panel seams": ("curved panel seams", "curving seams", "swirling panel seams"),
+    "ruffled tiers": ("ruffled tiers", "gathered tiers", "frilled layers"),
+    "wide godets": ("wide godets", "generous godets", "big godet wedges"),
+    "standing shoulders": ("standing shoulders", "structured shoulders", "raised shoulders"),
+    "asymmetric bodice": ("asymmetric bodice", "one-sided design", "mismatched halves"),
+    "one-shoulder": ("one-shoulder cut", "single-shoulder neckline", "one bare shoulder"),
+    "slight flare": ("slight flare", "gentle flare", "soft flare"),
+    "flared": ("flared shape", "flare", "swing"),
+    "full flare": ("full skirt", "full swing", "lots of volume"),
+    "very full flare": ("very full skirt", "dramatic volume", "huge sweep"),
+    "gathered waist": ("gathered waist", "gathered at the waist", "waist gathers", "ruched waist"),
 }
 _LENGTH_WORDS: dict[str, tuple[str, ...]] = {
     "micro-mini": ("micro-mini", "very short", "micro"),
@@ -268,13 +299,17 @@ def _plural(phrase: str) -> bool:
     if not head:
         return False
     word = head[-1].lower()
-    return word.endswith(("s", "ies")) and not word.endswith(("ss", "dress", "us")) or word in (
-        "jeans",
+    return (
+        word.endswith(("s", "ies"))
+        and not word.endswith(("ss", "dress", "us"))
+        or word in ("jeans",)
     )
 
 
 def _a(phrase: str) -> str:
-    if _plural(phrase) or phrase.startswith(("no ", "bare ", "a ", "an ", "one ", "just ", "only ")):
+    if _plural(phrase) or phrase.startswith(
+        ("no ", "bare ", "a ", "an ", "one ", "just ", "only ")
+    ):
         return phrase
     return with_article(phrase)
 
@@ -287,6 +322,16 @@ _PART_NOUNS = {
     "bottom": ("lower part", "bottom half", "lower section"),
 }
 _OPEN = (
+    "Introducing {a_name}.",
+    "Say hello to {a_name}.",
+    "Our pattern: {a_name}.",
+    "A pattern for {a_name}, cut to fit.",
+    "Here's {a_name}.",
+    "This pattern gives you {a_name}.",
+    "{A_name}, ready to cut and sew.",
+    "Today's make: {a_name}.",
+    "You are looking at {a_name}.",
+    "Sew {a_name}.",
     "This is {a_name}.",
     "Here is {a_name}.",
     "{A_name}.",
@@ -299,6 +344,18 @@ _OPEN = (
     "Pattern: {a_name}.",
 )
 _PART_FRAMES = (
+    "On the {noun} you'll find {list}.",
+    "Key details at the {noun}: {list}.",
+    "Note {list}.",
+    "{List} give{s} it character.",
+    "Design details include {list}.",
+    "The {noun} brings {list}.",
+    "We added {list}.",
+    "Along the {noun}: {list}.",
+    "It is shaped with {list}.",
+    "Other touches: {list}.",
+    "Its {noun} offers {list}.",
+    "Highlights are {list}.",
     "The {noun} has {list}.",
     "At the {noun} there {be} {list}.",
     "It comes with {list}.",
@@ -315,6 +372,20 @@ _PART_FRAMES = (
     "The {noun} shows {list}.",
 )
 _REQUESTS = (
+    "Would love {a_desc}.",
+    "any chance of {a_desc}?",
+    "Can I get {a_desc}?",
+    "I'm dreaming of {a_desc}.",
+    "Show me {a_desc}.",
+    "I'd love to sew {a_desc} this weekend.",
+    "Could you draft {a_desc} for my size?",
+    "want to make {a_desc}",
+    "Trying to find {a_desc}.",
+    "idea: {a_desc}",
+    "Please make {a_desc} for my holiday.",
+    "What about {a_desc}?",
+    "I'm thinking {a_desc}.",
+    "Create {a_desc} for a beginner.",
     "Can you make me {a_desc}?",
     "could you design {a_desc}",
     "I need a pattern for {a_desc}.",
@@ -357,13 +428,41 @@ def _name_phrase(
     adjectives = []
     band = facts.get("bottom_band")
     n = name.lower()
-    length_free = not any(w in n for w in ("mini", "midi", "maxi", "knee", "long", "short", "gown", "length", "mid-", "bermuda", "capri", "cropped", "crop", "tunic", "hot pants", "pedal"))
-    if band in _LENGTH_WORDS and facts.get("bottom") != "Pants" and length_free and rng.random() < 0.7:
+    length_free = not any(
+        w in n
+        for w in (
+            "mini",
+            "midi",
+            "maxi",
+            "knee",
+            "long",
+            "short",
+            "gown",
+            "length",
+            "mid-",
+            "bermuda",
+            "capri",
+            "cropped",
+            "crop",
+            "tunic",
+            "hot pants",
+            "pedal",
+        )
+    )
+    if (
+        band in _LENGTH_WORDS
+        and facts.get("bottom") != "Pants"
+        and length_free
+        and rng.random() < 0.7
+    ):
         adjectives.append(rng.choice(_LENGTH_WORDS[band]))
         said.add(band)
     sleeves = facts.get("sleeves")
     single = any(t.keyword == "single sleeve" for t in traits)
-    sided = any(t.keyword.endswith(("on the left", "on the right")) and "sleeve" in t.keyword for t in traits)
+    sided = any(
+        t.keyword.endswith(("on the left", "on the right")) and "sleeve" in t.keyword
+        for t in traits
+    )
     if (
         facts.get("upper")
         and sleeves in _SLEEVE_ADJ
@@ -373,11 +472,25 @@ def _name_phrase(
         and rng.random() < 0.6
     ):
         adjectives.append(rng.choice(_SLEEVE_ADJ[sleeves]))
-        said.update(t.keyword for t in traits if t.part == "sleeve" and t.keyword.endswith("sleeves") and t.keyword.split()[0] in (sleeves, "cap"))
+        said.update(
+            t.keyword
+            for t in traits
+            if t.part == "sleeve"
+            and t.keyword.endswith("sleeves")
+            and t.keyword.split()[0] in (sleeves, "cap")
+        )
     if facts.get("loose") and rng.random() < 0.5:
         adjectives.insert(0, rng.choice(("loose", "relaxed", "oversized", "roomy")))
         said.add("loose fit")
-    if facts.get("upper") and facts.get("sleeves") is None and not facts.get("strapless") and not single and rng.random() < 0.3 and "sleeveless" not in n and "tank" not in n:
+    if (
+        facts.get("upper")
+        and facts.get("sleeves") is None
+        and not facts.get("strapless")
+        and not single
+        and rng.random() < 0.3
+        and "sleeveless" not in n
+        and "tank" not in n
+    ):
         adjectives.append("sleeveless")
         said.add("sleeveless")
     if facts.get("strapless") and "strapless" not in n and rng.random() < 0.5:
@@ -461,8 +574,10 @@ def describe(
     rng: random.Random,
     seams: list[str] | None = None,
     style: str | None = None,
+    n_panels: int = 0,
 ) -> Phrased:
-    """One description of the garment in a drawn (or given) style."""
+    """One description of the garment in a drawn (or given) style; complete,
+    listing and construction descriptions end with a few :func:`extras`."""
     style = style or rng.choices(STYLES, STYLE_WEIGHTS)[0]
     if style == "construction" and not seams:
         style = "complete"
@@ -491,9 +606,321 @@ def describe(
         else:  # construction
             text = _a(text)
             text = text[:1].upper() + text[1:] + ". " + " ".join(seams or [])
+    if style in ("complete", "listing", "construction") or rng.random() < 0.25:
+        more = extras(facts, traits, rng, spelling, n_panels)
+        if style in ("partial", "request"):
+            more = more[:1]
+        text = (
+            text.rstrip()
+            + (" " if text.rstrip().endswith((".", "!", "?")) else ". ")
+            + " ".join(more)
+        )
     text = _spell(_typed(text, rng) if style in ("partial", "request") else text, spelling)
     mentioned |= {t.keyword for t in traits if t.head}
     return Phrased(text, style, tuple(sorted(mentioned)), spelling)
+
+
+# --------------------------------------------------------------------------- extras
+
+#: fabric suggestions by the garment's character (suggestions, not claims)
+_FABRICS = {
+    "flowing": (
+        "chiffon",
+        "georgette",
+        "viscose",
+        "rayon challis",
+        "crepe de chine",
+        "silk habotai",
+        "cotton voile",
+        "double gauze",
+        "tencel twill",
+        "cupro",
+        "lightweight linen",
+        "batiste",
+        "charmeuse",
+        "satin-backed crepe",
+    ),
+    "structured": (
+        "wool crepe",
+        "gabardine",
+        "cotton sateen",
+        "stretch twill",
+        "ponte",
+        "denim",
+        "suiting",
+        "linen-cotton blend",
+        "needlecord",
+        "tweed",
+        "brocade",
+        "duchess satin",
+        "canvas",
+        "bull denim",
+        "poplin",
+        "taffeta",
+        "jacquard",
+    ),
+    "knit": (
+        "cotton jersey",
+        "french terry",
+        "sweatshirt fleece",
+        "interlock",
+        "modal jersey",
+        "rib knit",
+        "bamboo jersey",
+        "scuba knit",
+        "loopback jersey",
+    ),
+    "warm": (
+        "flannel",
+        "boiled wool",
+        "melton",
+        "polar fleece",
+        "velvet",
+        "velour",
+        "wool blend",
+        "brushed cotton",
+        "quilted jersey",
+        "moleskin",
+    ),
+    "casual": (
+        "chambray",
+        "seersucker",
+        "gingham",
+        "cotton lawn",
+        "linen",
+        "madras",
+        "broderie anglaise",
+        "eyelet cotton",
+        "ripstop",
+        "calico",
+        "oxford cotton",
+    ),
+}
+_FABRIC_FRAMES = (
+    "Works well in {f}.",
+    "Try it in {f}.",
+    "Suggested fabrics: {f}.",
+    "Sew it in {f}.",
+    "Good fabric choices are {f}.",
+    "We'd cut it from {f}.",
+    "It shines in {f}.",
+    "Lovely made up in {f}.",
+    "Fabric ideas: {f}.",
+)
+_PAIRINGS = {
+    "british": (
+        "trainers",
+        "a denim jacket",
+        "ankle boots",
+        "ballet flats",
+        "loafers",
+        "strappy sandals",
+        "a cropped cardigan",
+        "a trench coat",
+        "a leather belt",
+        "a chunky jumper",
+        "court shoes",
+        "wellies",
+        "a straw hat",
+        "a tote bag",
+        "espadrilles",
+        "a silk scarf",
+        "brogues",
+        "knee-high boots",
+        "a bomber jacket",
+        "a waistcoat",
+        "mules",
+        "plimsolls",
+        "a beret",
+    ),
+    "american": (
+        "sneakers",
+        "a denim jacket",
+        "ankle boots",
+        "ballet flats",
+        "loafers",
+        "strappy sandals",
+        "a cropped cardigan",
+        "a trench coat",
+        "a leather belt",
+        "a chunky sweater",
+        "pumps",
+        "rain boots",
+        "a straw hat",
+        "a tote bag",
+        "espadrilles",
+        "a silk scarf",
+        "oxfords",
+        "knee-high boots",
+        "a bomber jacket",
+        "a vest",
+        "mules",
+        "canvas shoes",
+        "a beanie",
+    ),
+}
+_PAIR_FRAMES = (
+    "Pair it with {p} and {q}.",
+    "Style it with {p}.",
+    "It goes with {p} or {q}.",
+    "Wear it with {p}.",
+    "Team it with {p} for an easy look.",
+    "Add {p} and you're set.",
+    "Looks great with {p}.",
+)
+_MOODS = {
+    "flowing": ("romantic", "breezy", "playful", "floaty", "feminine", "whimsical", "swishy"),
+    "structured": ("polished", "sleek", "tailored", "sharp", "streamlined", "refined"),
+    "knit": ("sporty", "laid-back", "cosy", "easygoing", "comfy"),
+    "warm": ("cosy", "snug", "wintry", "practical"),
+    "casual": ("everyday", "effortless", "simple", "versatile", "no-fuss"),
+    "formal": ("elegant", "dramatic", "glamorous", "statement", "timeless", "sophisticated"),
+}
+_MOOD_FRAMES = (
+    "{A_m} piece.",
+    "The overall feel is {m} and {n}.",
+    "Think {m}, {n}.",
+    "It has a {m}, {n} vibe.",
+    "{A_m} wardrobe staple.",
+    "Simple to wear, {m} to look at.",
+    "Very {m}.",
+    "{A_m} take on a classic.",
+)
+_LEVELS = (
+    (6, ("beginner-friendly", "a quick sew", "good for a first project", "an easy weekend make")),
+    (12, ("a confident-beginner sew", "an intermediate project", "a steady afternoon's work")),
+    (10**9, ("an advanced sew", "a project for experienced sewists", "a longer, rewarding make")),
+)
+_LEVEL_FRAMES = (
+    "With {n} pattern pieces it is {level}.",
+    "{N} pattern pieces; {level}.",
+    "It has {n} pattern pieces, {level}.",
+    "Cut from {n} pattern pieces, it is {level}.",
+)
+_SEASONS = {
+    "warm": ("summer", "hot days", "warm evenings", "holidays in the sun", "late spring"),
+    "cold": ("winter", "cold snaps", "chilly mornings", "the colder months", "late autumn"),
+    "any": ("spring", "autumn", "every season", "transitional weather", "year-round wear"),
+}
+_SEASON_FRAMES = (
+    "Made for {s}.",
+    "Great for {s}.",
+    "Perfect for {s}.",
+    "A good pick for {s}.",
+    "Ideal in {s}.",
+)
+
+
+def _character(facts: Mapping, kw: set[str]) -> tuple[str, ...]:
+    """Which fabric and mood families suit the garment (from its traits)."""
+    out = []
+    if kw & {"full flare", "very full flare", "flared", "ruffled tiers", "wide godets"} or (
+        facts.get("bottom") in ("SkirtCircle", "AsymmSkirtCircle", "SkirtLevels", "GodetSkirt")
+    ):
+        out.append("flowing")
+    if (
+        facts.get("fitted")
+        or kw & {"lapel collar", "standing lapel collar"}
+        or (facts.get("bottom") == "PencilSkirt")
+    ):
+        out.append("structured")
+    if "hood" in kw or (facts.get("loose") and facts.get("sleeves") in ("short", "long")):
+        out.append("knit")
+    if "hood" in kw or "turtleneck" in kw or facts.get("all_sleeves") == {"long"}:
+        out.append("warm")
+    if facts.get("bottom_band") in ("maxi", "floor-length") and facts.get("bottom") != "Pants":
+        out.append("formal")
+    out.append("casual")
+    return tuple(out)
+
+
+def _pick(options, rng: random.Random, k: int) -> list[str]:
+    options = list(dict.fromkeys(options))
+    return rng.sample(options, min(k, len(options)))
+
+
+def _measured(facts: Mapping, rng: random.Random) -> list[str]:
+    """Sentences with measured numbers (cm, rounded to whole cm): the sleeve's
+    reach, the skirt's or trousers' drop from their seam, the hem's height."""
+    m = facts.get("measures")
+    out: list[str] = []
+    if m is None:
+        return out
+    sleeves = [s for s in m.sleeves.values() if s is not None]
+    if sleeves and len({round(s.length_cm) for s in sleeves}) == 1 and len(sleeves) == 2:
+        n = round(sleeves[0].length_cm)
+        out.append(
+            rng.choice(
+                (
+                    f"The sleeves are about {n} cm long from the shoulder.",
+                    f"Sleeve length: about {n} cm, shoulder to hem.",
+                    f"Each sleeve measures about {n} cm from the shoulder point.",
+                )
+            )
+        )
+    if m.bottom_top_y is not None and m.bottom_hem_y is not None:
+        drop = round(m.bottom_top_y - m.bottom_hem_y)
+        part = "trousers" if m.bottom == "pants" else "skirt"
+        if drop > 0:
+            out.append(
+                rng.choice(
+                    (
+                        f"The {part} hangs about {drop} cm from its top seam to the hem.",
+                        f"From the top seam the {part} drops about {drop} cm.",
+                        f"The {part} is about {drop} cm long, seam to hem.",
+                    )
+                )
+            )
+        if m.bottom_hem_y > 0.5:
+            h = round(m.bottom_hem_y)
+            out.append(
+                rng.choice(
+                    (
+                        f"The hem ends about {h} cm above the floor.",
+                        f"Hem height: about {h} cm off the ground.",
+                    )
+                )
+            )
+    return out
+
+
+def extras(
+    facts: Mapping, traits: list[Trait], rng: random.Random, spelling: str, n_panels: int
+) -> list[str]:
+    """Up to three sentences beyond the traits: measured numbers, fabric ideas,
+    pairings, mood, season and sewing level. Numbers and the piece count are
+    measured; the rest are suggestions that make no claim about the pattern."""
+    kw = {t.keyword for t in traits}
+    char = _character(facts, kw)
+    pool: list[str] = []
+    pool += _measured(facts, rng)
+    fam = rng.choice(char)
+    fabrics = _pick([f for c in char for f in _FABRICS.get(c, ())], rng, rng.choice((2, 3)))
+    joined = ", ".join(fabrics[:-1]) + " or " + fabrics[-1] if len(fabrics) > 1 else fabrics[0]
+    pool.append(rng.choice(_FABRIC_FRAMES).format(f=joined))
+    p, q = _pick(_PAIRINGS[spelling], rng, 2)
+    pool.append(rng.choice(_PAIR_FRAMES).format(p=p, q=q))
+    moods = _pick([x for c in char for x in _MOODS.get(c, ())], rng, 2)
+    if len(moods) == 2:
+        a_m = with_article(moods[0])
+        pool.append(
+            rng.choice(_MOOD_FRAMES).format(m=moods[0], n=moods[1], A_m=a_m[:1].upper() + a_m[1:])
+        )
+    level = next(words for bound, words in _LEVELS if n_panels <= bound)
+    frame = rng.choice(_LEVEL_FRAMES)
+    pool.append(frame.format(n=n_panels, N=n_panels, level=rng.choice(level)))
+    season = "any"
+    if "hood" in kw or "turtleneck" in kw:
+        season = "cold"
+    elif facts.get("upper") and (facts.get("all_sleeves") or {None}) <= {None, "cap", "short"}:
+        season = (
+            "warm"
+            if facts.get("bottom_band") not in ("maxi", "floor-length", "full-length")
+            else "any"
+        )
+    pool.append(rng.choice(_SEASON_FRAMES).format(s=rng.choice(_SEASONS[season])))
+    del fam
+    return _pick(pool, rng, rng.choice((1, 2, 2, 3)))
 
 
 # --------------------------------------------------------------------------- seams
