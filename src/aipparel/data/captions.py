@@ -92,7 +92,11 @@ def attributes_of(m: Measures) -> dict:
         "sleeves": {
             side: None
             if s is None
-            else {"length_cm": _r(s.length_cm), "fraction": _r(s.fraction), "cuff_cm": _r(s.cuff_cm)}
+            else {
+                "length_cm": _r(s.length_cm),
+                "fraction": _r(s.fraction),
+                "cuff_cm": _r(s.cuff_cm),
+            }
             for side, s in sorted(m.sleeves.items())
         },
         "shoulders": dict(sorted(m.shoulders.items())),
@@ -112,6 +116,7 @@ def caption(
     pattern: Pattern | None = None,
     body: Mapping | None = None,
     style: str | None = None,
+    measures: Measures | None = None,
 ) -> Caption:
     """The caption of a design (values, flat or full form) as its ``pattern`` is
     worn (the pattern the design builds to on ``body`` when not given).
@@ -120,11 +125,13 @@ def caption(
     and the occasion also on ``rng_or_seed`` (an int seed, a ``random.Random`` or
     a numpy ``Generator``, the last two advanced in place). The same seed gives
     the same text. ``style`` forces a description style (``phrasing.STYLES``).
+    ``measures``: the pattern's :func:`~aipparel.data.measure.measure`, where the
+    caller has it already.
     """
     rng = _rng(rng_or_seed)
     if pattern is None:
         pattern = build((space or DesignSpace.default()).to_values(design), body)
-    m = measure(pattern, body)
+    m = measures if measures is not None else measure(pattern, body)
     title, items, facts = traits(design, space, m)
     seams = phrasing.construction(m.roles, pattern.stitches, rng)
     phrased = phrasing.describe(

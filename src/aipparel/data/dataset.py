@@ -60,6 +60,7 @@ import pyarrow.parquet as pq
 
 from aipparel.data.captions import caption
 from aipparel.data.images import DEFAULT_SIZE, garment_images
+from aipparel.data.measure import measure
 from aipparel.garments import DesignError, DesignSpace, GarmentError, build, sample
 from aipparel.pattern.collection import text_lines
 from aipparel.pattern.errors import SpecError
@@ -331,7 +332,7 @@ def _pair(pair: Any) -> _Edit:
 
 
 def _edit_of(
-    values: dict, seed: int, gid: str, body, editor, source=None, k: int = 1
+    values: dict, seed: int, gid: str, body, editor, source=None, k: int = 1, measures=None
 ) -> tuple[list[_Edit], str | None]:
     """(edits, None) or ([], the reason there is none). An edit whose edited
     pattern could not be built still comes back, with the reason. The default
@@ -345,7 +346,9 @@ def _edit_of(
             from aipparel.data.edits import make_edits
 
             # with the source pattern, edits that would change nothing are skipped
-            pairs = make_edits(values, rng, k, body=body, source_pattern=source)
+            pairs = make_edits(
+                values, rng, k, body=body, source_pattern=source, source_measures=measures
+            )
         else:
             pairs = [editor(values, rng, body=body)]
     except (GarmentError, DesignError, ValueError, LookupError) as err:
@@ -396,19 +399,21 @@ def make_sample(
             raise GarmentError(f"invalid specification: {err}") from None
     else:
         pattern = build(values, body)
+    measures = measure(pattern, body)
     try:
         text = caption(
             values,
             random.Random(_sub_seed(seed, garment_id, "caption")),
             pattern=pattern,
             body=body,
+            measures=measures,
         )
     except DesignError as err:
         raise GarmentError(f"invalid design: {err}") from None
     if editor == "default":
         editor = _default_editor()
     pairs, unpaired = _edit_of(
-        values, seed, garment_id, body, editor, pattern, k=edits_per_garment
+        values, seed, garment_id, body, editor, pattern, k=edits_per_garment, measures=measures
     )
     images = garment_images(pattern, image_size)
     edits = []

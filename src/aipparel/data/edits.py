@@ -1747,6 +1747,7 @@ def make_edits(
     body: Mapping | None = None,
     build: Callable[..., Pattern] = build_garment,
     source_pattern: Pattern | None = None,
+    source_measures: Measures | None = None,
 ) -> list[EditPair]:
     """Up to ``k`` edit pairs of ``design`` with distinct modifications.
 
@@ -1773,7 +1774,8 @@ def make_edits(
             source_pattern = build(_space().nest(f), body)
         except GarmentError:
             source_pattern = None
-    measured_source: list[Measures] = []  # measured when a rule's text needs it
+    # measured when a rule's text needs it (or given: the caller's own measures)
+    measured_source: list[Measures] = [] if source_measures is None else [source_measures]
 
     def before() -> Measures | None:
         if source_pattern is None:

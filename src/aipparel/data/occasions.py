@@ -348,7 +348,9 @@ def suited_tags(facts: Mapping, keywords: set[str]) -> dict[str, str]:
             else "the short length and small sleeves keep it cool"
         )
         out["beach"] = "it is light and short"
-    elif bottom == "Pants" and band == "short" and sleeves in (None, "cap", "short", "elbow-length"):
+    elif (
+        bottom == "Pants" and band == "short" and sleeves in (None, "cap", "short", "elbow-length")
+    ):
         out["warm"] = "short legs keep you cool"
     if long_bottom and bottom != "Pants":
         out["formal"] = "the long skirt looks elegant"
@@ -407,7 +409,13 @@ def occasion(name: str, facts: Mapping, keywords: set[str], rng: random.Random) 
     template = rng.choice(_QUESTIONS if form == "question" else _ANSWERS)
     text = template.format(**fields)
     if form == "question" and rng.random() < 0.3:
-        wish = ("light", "airy") if tag in ("warm", "beach") else ("warm", "cosy") if tag == "cold" else ()
+        wish = (
+            ("light", "airy")
+            if tag in ("warm", "beach")
+            else ("warm", "cosy")
+            if tag == "cold"
+            else ()
+        )
         text = text + " Something " + rng.choice((*wish, "simple", "easy to sew", "comfy")) + "."
     return text[:1].upper() + text[1:] if rng.random() < 0.8 else text, {
         "event": event,

@@ -198,7 +198,6 @@ _SYNONYMS: dict[str, tuple[str, ...]] = {
     "tapered sleeves": ("tapered sleeves", "slim sleeves", "narrow sleeves"),
     "gathered sleeve caps": ("puff sleeves", "puffed shoulders", "gathered sleeve heads"),
     "A-line": ("A-line", "A-line shape", "A-line cut"),
-    "gathered waist": ("gathered waist", "gathered at the waist", "waist gathers"),
     "wide legs": ("wide legs", "wide-leg", "roomy legs"),
     "flared legs": ("flared legs", "flares at the hem", "bell-bottom legs"),
     "tapered legs": ("tapered legs", "slim-fit legs", "legs that narrow to the ankle"),
