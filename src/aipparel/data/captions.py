@@ -37,7 +37,7 @@ from aipparel.data.rules import (
     traits,
     with_article,
 )
-from aipparel.garments import DesignSpace, build
+from aipparel.garments import DesignError, DesignSpace, GarmentError, build
 from aipparel.pattern import Pattern
 
 __all__ = [
@@ -130,7 +130,10 @@ def caption(
     """
     rng = _rng(rng_or_seed)
     if pattern is None:
-        pattern = build((space or DesignSpace.default()).to_values(design), body)
+        try:
+            pattern = build((space or DesignSpace.default()).to_values(design), body)
+        except GarmentError as err:
+            raise DesignError("meta", f"cannot build the design to caption it: {err}") from None
     m = measures if measures is not None else measure(pattern, body)
     title, items, facts = traits(design, space, m)
     seams = phrasing.construction(m.roles, pattern.stitches, rng)

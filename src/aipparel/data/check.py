@@ -190,7 +190,11 @@ _BACK = {
     "cubic": r"curvy back|wavy back",
     "quadratic": r"s-curved back|curved back neckline",
 }
-_COLD = r"\b(?:winter|snow|snowy|ski|christmas|chilly|cold|rainy|windy|stargazing|camping|frost|freezing)\b"
+_COLD = (
+    r"\b(?:winter|snow|snowy|ski|christmas|chilly|cold|rainy|windy|stargazing|camping|frost|freezing"
+    r"|snowball|frosty|ice skating|northern lights|storm-watching|bonfire night|mountain cabin"
+    r"|foggy)\b"
+)
 _HOT = r"\b(?:beach|pool|seaside|tropical|heatwave|hot morning|boat trip)\b"
 _OFFICE = r"\b(?:job interview|board meeting|client pitch|conference|business lunch|office)\b"
 

@@ -1219,12 +1219,12 @@ def dataset_card(
         lines += [f"  - split: {k}", f"    path: data/{k}-*"]
     lines += ["---", "", "# GCD-MM-style garment dataset", ""]
     gcd = args.get("source") == "gcd"
-    if args.get("source") == "sampled":
+    if args.get("source") == "sampled" and "seed" in args:
         how = (
             f"{n} garments sampled from GarmentCode's design space with seed {args['seed']} "
             f"(`aipparel data build --num {args['num']} --seed {args['seed']}`)"
         )
-    elif args.get("source") == "designs":
+    elif args.get("source") == "designs" and "designs_sha256" in args:
         how = (
             f"{n} garments annotated from a given design file (sha256 "
             f"`{str(args['designs_sha256'])[:16]}`, `aipparel data build --designs ...`)"
