@@ -195,8 +195,15 @@ _COLD = (
     r"|snowball|frosty|ice skating|northern lights|storm-watching|bonfire night|mountain cabin"
     r"|foggy)\b"
 )
-_HOT = r"\b(?:beach|pool|seaside|tropical|heatwave|hot morning|boat trip)\b"
-_OFFICE = r"\b(?:job interview|board meeting|client pitch|conference|business lunch|office)\b"
+_HOT = (
+    r"\b(?:beach|pool|seaside|tropical|heatwave|hot morning|boat trip|sailing|surf"
+    r"|snorkelling|snorkeling|desert safari)\b"
+)
+_OFFICE = (
+    r"\b(?:job interview|board meeting|client pitch|conference|business lunch|(?<!registry )office"
+    r"|sales conference|trade fair|court hearing|bank appointment|team offsite|press launch"
+    r"|radio interview|new job|networking event|thesis defen[cs]e)\b"
+)
 
 
 @dataclass(frozen=True)
@@ -256,8 +263,6 @@ def claims(text: str) -> list[Claim]:
     }
     for noun, words in nouns.items():
         for m in re.finditer(rf"\b(?:{words})\b", t):
-            if noun == "trousers" and re.match(r"trousers let|the legs", m.group(0)):
-                continue
             add("noun", noun, m)
     parts = {
         "hood": r"hood|hooded|hoodie",

@@ -204,7 +204,10 @@ def _values(points: np.ndarray, anchors: np.ndarray, values: np.ndarray) -> np.n
 
 
 def _hang(
-    geo: _Geometry, roots: dict[str, tuple[np.ndarray, np.ndarray]], members: set[str]
+    geo: _Geometry,
+    roots: dict[str, tuple[np.ndarray, np.ndarray]],
+    members: set[str],
+    tops: dict[str, float] | None = None,
 ) -> dict[str, float]:
     """The lowest value each member panel reaches, hanging from ``roots`` (panel ->
     (anchor points, anchor values)) and on across stitches to other members.
@@ -212,9 +215,11 @@ def _hang(
     Panels are visited in layers outwards from the roots (a tier below a tier,
     a cuff below a sleeve); a panel takes its anchors from the seams to every
     panel of earlier layers, and seams inside one layer (a side seam between the
-    front and back of a tier) carry nothing, as both sides hang alike."""
+    front and back of a tier) carry nothing, as both sides hang alike. ``tops``,
+    when given, receives each reached panel's highest anchor value."""
     anchors: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {n: [a] for n, a in roots.items()}
     lowest: dict[str, float] = {}
+    top = {} if tops is None else tops
     layer = sorted(roots)
     while layer:
         nxt: set[str] = set()
@@ -222,6 +227,8 @@ def _hang(
             pts = np.concatenate([a[0] for a in anchors[name]])
             vals = np.concatenate([a[1] for a in anchors[name]])
             lowest[name] = float(_values(geo.outline(name), pts, vals).min())
+            if name not in roots:
+                top[name] = float(vals.max())
             for i in range(len(geo.pattern.panels[name].edges)):
                 for other, j, right_wrong in geo.partner.get((name, i), ()):
                     if other not in members or other in lowest or other in layer:
@@ -300,10 +307,9 @@ def measure(pattern: Pattern, body: Mapping[str, float] | None = None) -> Measur
     bottoms = {n for n, r in roles.items() if r in BOTTOM_ROLES}
     if bottoms:
         out["bottom"] = "pants" if any(roles[n] == "pants" for n in bottoms) else "skirt"
-        roots = _bottom_roots(geo, bottoms, roles)
-        if roots:
-            hem = min(_hang(geo, roots, bottoms).values())
-            out["bottom_top_y"] = max(float(a[1].max()) for a in roots.values())
+        hem, seam = _bottom_hem(geo, bottoms, roles, lm)
+        if hem is not None:
+            out["bottom_top_y"] = seam
             out["bottom_hem_y"] = hem
             out["bottom_length"] = lm.below_hip(hem)
         out["n_godets"] = sum(1 for n in bottoms if roles[n] == "godet" and "front" in n) + sum(
@@ -380,10 +386,13 @@ def _top_shape(geo: _Geometry, torso: list[str], lm: Landmarks) -> dict:
         if "ftorso" not in n:
             continue
         panel = pattern.panels[n]
+        # the armhole: edges GarmentCode labels so, or (with a sleeve set in, where
+        # the labels are gone) the edges stitched to a sleeve
         ends = [
             panel.vertices[v]
-            for e in panel.edges
-            if e.label and e.label.endswith("armhole")
+            for i, e in enumerate(panel.edges)
+            if (e.label and e.label.endswith("armhole"))
+            or any(panel_role(o) == "sleeve" for o, _, _ in geo.partner.get((n, i), ()))
             for v in (e.start, e.end)
         ]
         if ends:
@@ -421,6 +430,39 @@ def _tiers(skirts: list[str]) -> int:
     if not levels:
         return 0
     return len(levels) + (1 if plain else 0)
+
+
+def _bottom_hem(
+    geo: _Geometry, bottoms: set[str], roles: Mapping[str, str], lm: Landmarks
+) -> tuple[float | None, float | None]:
+    """(hem height, height of the seam it hangs from) of the bottom. GarmentCode
+    places stacked parts apart before simulation (a skirt under a waistband under
+    a bodice sits up to 20 cm low), so a bottom hangs from what it is sewn to:
+    the bodice, which stands where it is worn, through the waistband; or, with no
+    bodice, the waistband, worn with its top at the body's waist; or, alone, its
+    own waist seam."""
+    carriers = sorted(n for n, r in roles.items() if r == "torso") or sorted(
+        n for n, r in roles.items() if r == "waistband"
+    )
+    if carriers:
+        roots = {}
+        lift = 0.0
+        if roles[carriers[0]] == "waistband":  # a waistband alone is worn at the waist
+            top = max(float(geo.world(n, geo.outline(n))[:, 1].max()) for n in carriers)
+            lift = lm.waist - top
+        for n in carriers:
+            pts = geo.outline(n)
+            roots[n] = (pts, geo.world(n, pts)[:, 1] + lift)
+        members = set(carriers) | bottoms | {n for n, r in roles.items() if r == "waistband"}
+        tops: dict[str, float] = {}
+        low = _hang(geo, roots, members, tops)
+        reached = [n for n in bottoms if n in low]
+        if reached:
+            return min(low[n] for n in reached), max(tops[n] for n in reached)
+    roots = _bottom_roots(geo, bottoms, roles)
+    if not roots:
+        return None, None
+    return min(_hang(geo, roots, bottoms).values()), max(float(a[1].max()) for a in roots.values())
 
 
 def _bottom_roots(geo: _Geometry, bottoms: set[str], roles: Mapping[str, str]) -> dict:

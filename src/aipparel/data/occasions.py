@@ -19,6 +19,8 @@ from __future__ import annotations
 import random
 from collections.abc import Mapping
 
+from aipparel.data.rules import with_article
+
 __all__ = ["EVENTS", "occasion", "suited_tags"]
 
 #: (event, tags). Events people type, from everyday to rare.
@@ -193,13 +195,12 @@ _WHEN = (
     "",
     " this weekend",
     " next month",
-    " in June",
-    " in July",
-    " in August",
-    " in December",
     " on Saturday",
     " tomorrow",
     " next Friday",
+    " next week",
+    " tonight",
+    " this Sunday",
 )
 _WHERE = (
     "",
@@ -359,7 +360,7 @@ def suited_tags(facts: Mapping, keywords: set[str]) -> dict[str, str]:
         out["formal"] = f"the fitted bodice and {band} skirt look polished"
     if keywords & {"lapel collar", "standing lapel collar"}:
         out["office"] = "the lapels give it a tailored look"
-    elif bottom == "PencilSkirt":
+    elif bottom == "PencilSkirt" and band != "micro-mini":
         out["office"] = "the slim pencil skirt looks professional"
     elif bottom == "Pants" and band == "full-length":
         out["office"] = "full-length trousers are smart and practical"
@@ -370,6 +371,8 @@ def suited_tags(facts: Mapping, keywords: set[str]) -> dict[str, str]:
         out.setdefault("evening", "the strapless top is dressy")
     elif full and bottom != "Pants":
         out["party"] = "the full skirt swings with every step"
+    if band == "micro-mini" or (bottom == "Pants" and band == "short"):
+        out.pop("office", None)  # too short for an office, whatever the collar
     if bottom == "Pants" or facts.get("loose"):
         out["active"] = (
             "it leaves room to move" if facts.get("loose") else "the legs let you move freely"
@@ -380,7 +383,7 @@ def suited_tags(facts: Mapping, keywords: set[str]) -> dict[str, str]:
 def _a(phrase: str) -> str:
     if phrase.endswith(("s", "trousers", "shorts")) and not phrase.endswith(("ss", "dress")):
         return phrase
-    return ("an " if phrase[:1].lower() in "aeiou" else "a ") + phrase
+    return with_article(phrase)
 
 
 def occasion(name: str, facts: Mapping, keywords: set[str], rng: random.Random) -> tuple[str, dict]:

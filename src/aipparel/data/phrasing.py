@@ -124,7 +124,8 @@ def names(facts: Mapping, traits: list[Trait]) -> tuple[str, ...]:
                 out += ["crop top", "cropped top"]
             else:
                 out += ["top", "shirt"]
-            if sleeves in ("short", "cap") and not hood and shirt_length != "tunic-length":
+            every = facts.get("all_sleeves") or {sleeves}
+            if every <= {"short", "cap"} and not hood and shirt_length != "tunic-length":
                 out += ["tee", "t-shirt", "T-shirt"]
             if sleeves is None and not facts.get("strapless"):
                 out += ["tank top", "sleeveless top", "vest top"]
@@ -179,11 +180,11 @@ _SYNONYMS: dict[str, tuple[str, ...]] = {
     "curvy neckline": ("curvy neck", "wavy neckline"),
     "sweetheart-curve neckline": ("sweetheart-style neckline", "sweetheart-curve neck"),
     "sleeveless": ("no sleeves", "bare arms", "a sleeveless cut"),
-    "cap sleeves": ("cap sleeves", "tiny cap sleeves", "cap-sleeved"),
-    "short sleeves": ("short sleeves", "short-sleeved", "short sleeve", "short-sleeve"),
+    "cap sleeves": ("cap sleeves", "tiny cap sleeves"),
+    "short sleeves": ("short sleeves", "little short sleeves"),
     "elbow-length sleeves": ("elbow-length sleeves", "half sleeves", "sleeves to the elbow"),
     "three-quarter sleeves": ("3/4 sleeves", "three-quarter-length sleeves", "bracelet sleeves"),
-    "long sleeves": ("long sleeves", "long-sleeved", "full-length sleeves", "long sleeve"),
+    "long sleeves": ("long sleeves", "full-length sleeves"),
     "hood": ("hood", "attached hood", "sewn-on hood"),
     "turtleneck": ("turtleneck", "turtle neck", "polo neck", "roll neck"),
     "lapel collar": ("lapels", "lapel collar", "notch-style lapels"),
@@ -253,6 +254,7 @@ _BRITISH_AMERICAN = (
     ("organise", "organize"),
     ("personalise", "personalize"),
     ("autumn", "fall"),
+    ("holidays", "vacations"),
     ("holiday", "vacation"),
     ("flat", "apartment"),
     ("metres", "meters"),
@@ -361,7 +363,7 @@ _PART_FRAMES = (
     "It features {list}.",
     "You get {list}.",
     "There {be} {list} at the {noun}.",
-    "{List} finish the {noun}.",
+    "{List} finish{es} the {noun}.",
     "The {noun} is cut with {list}.",
     "Look for {list}.",
     "It is made with {list}.",
@@ -498,6 +500,25 @@ def _name_phrase(
     return " ".join([*adjectives, name]), said
 
 
+def _in_name(phrase: str, facts: Mapping, traits: list[Trait]) -> set[str]:
+    """Keywords the garment's name already says ("maxi skirt": maxi; "sleeveless
+    top": sleeveless; "hoodie": hood), so that they are not said twice."""
+    p = phrase.lower()
+    out = set()
+    band = facts.get("bottom_band")
+    if band and any(w in p for w in _LENGTH_WORDS.get(band, ()) if w not in ("long", "short")):
+        out.add(band)
+    if "sleeveless" in p or "tank" in p or "vest top" in p:
+        out.add("sleeveless")
+    if "hood" in p:
+        out.add("hood")
+    if "strapless" in p or "bustier" in p or "tube top" in p or "bandeau" in p:
+        out.add("strapless")
+    if "turtleneck" in p or "polo-neck" in p:
+        out.add("turtleneck")
+    return out & {t.keyword for t in traits}
+
+
 def _complete(title: str, name: str, traits: list[Trait], rng: random.Random) -> tuple[str, set]:
     a_name = _a(rng.choice((title, title, name)))
     opening = rng.choice(_OPEN).format(a_name=a_name, A_name=a_name[:1].upper() + a_name[1:])
@@ -521,6 +542,7 @@ def _complete(title: str, name: str, traits: list[Trait], rng: random.Random) ->
                 List=text[:1].upper() + text[1:],
                 be="are" if plural else "is",
                 s="" if plural else "s",
+                es="" if plural else "es",
             )
         )
     return " ".join(sentences), mentioned
@@ -591,6 +613,7 @@ def describe(
         text, mentioned = _listing(title, traits, rng)
     else:
         phrase, said = _name_phrase(name, facts, traits, rng)
+        said |= _in_name(phrase, facts, traits)
         k = rng.choice((1, 2, 2, 3, 3)) if style != "construction" else 1
         text, mentioned = _partial(phrase, [t for t in traits if t.keyword not in said], rng, k)
         mentioned |= said
@@ -859,14 +882,15 @@ def _measured(facts: Mapping, rng: random.Random) -> list[str]:
         )
     if m.bottom_top_y is not None and m.bottom_hem_y is not None:
         drop = round(m.bottom_top_y - m.bottom_hem_y)
-        part = "trousers" if m.bottom == "pants" else "skirt"
+        pants = m.bottom == "pants"
+        part, verb, its = ("trousers", "hang", "their") if pants else ("skirt", "hangs", "its")
         if drop > 0:
             out.append(
                 rng.choice(
                     (
-                        f"The {part} hangs about {drop} cm from its top seam to the hem.",
-                        f"From the top seam the {part} drops about {drop} cm.",
-                        f"The {part} is about {drop} cm long, seam to hem.",
+                        f"The {part} {verb} about {drop} cm from {its} top seam to the hem.",
+                        f"From the top seam the {part} {'drop' if pants else 'drops'} about {drop} cm.",
+                        f"The {part} {'are' if pants else 'is'} about {drop} cm long, seam to hem.",
                     )
                 )
             )
