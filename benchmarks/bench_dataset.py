@@ -1,7 +1,8 @@
 """Dataset build throughput: garments per second on one core, end to end.
 
-The whole of ``aipparel data build`` (sampling with retries, building, captions,
-one edit pair, two pictures, Parquet shards and the card) runs in a fresh
+The whole of ``aipparel data build`` (sampling with retries, building, measuring,
+captions, one edit pair, two pictures of the garment and two of the edited one,
+Parquet shards and the card) runs in a fresh
 folder with one worker pinned to one core, ``--repeat`` times (best pass
 reported: other jobs on the machine only slow it down); then the stages are
 timed again one by one on the garments it made, to show where the time goes.
@@ -56,6 +57,7 @@ def main() -> None:
     from aipparel.data.dataset import build_dataset, read_dataset
     from aipparel.data.edits import make_edit
     from aipparel.data.images import garment_images
+    from aipparel.data.measure import measure
     from aipparel.garments import build
     from aipparel.garments.builder import clear_memos
 
@@ -71,23 +73,37 @@ def main() -> None:
             size = sum(p.stat().st_size for p in (Path(tmp) / "ds" / "data").glob("*.parquet"))
     wall = min(walls)
 
-    stages = {"build": 0.0, "edit pair": 0.0, "caption": 0.0, "two pictures": 0.0}
+    stages = {
+        "build": 0.0,
+        "measure": 0.0,
+        "caption": 0.0,
+        "edit pair": 0.0,
+        "two pictures": 0.0,
+        "edited pictures": 0.0,
+    }
     for r in rows:
         t = time.perf_counter()
         pattern = build(r.design)
         stages["build"] += time.perf_counter() - t
         t = time.perf_counter()
-        try:
-            make_edit(r.design, random.Random(0))
-        except ValueError:
-            pass
-        stages["edit pair"] += time.perf_counter() - t
+        m = measure(pattern)
+        stages["measure"] += time.perf_counter() - t
         t = time.perf_counter()
-        caption(r.design, 0)
+        caption(r.design, 0, pattern=pattern, measures=m)
         stages["caption"] += time.perf_counter() - t
+        t = time.perf_counter()
+        try:
+            pair = make_edit(r.design, random.Random(0), source_pattern=pattern)
+        except ValueError:
+            pair = None
+        stages["edit pair"] += time.perf_counter() - t
         t = time.perf_counter()
         garment_images(pattern)
         stages["two pictures"] += time.perf_counter() - t
+        t = time.perf_counter()
+        if pair is not None and pair.edited_pattern is not None:
+            garment_images(pair.edited_pattern)
+        stages["edited pictures"] += time.perf_counter() - t
     n = max(len(rows), 1)
     per_stage_ms = {k: round(1000 * v / n, 1) for k, v in stages.items()}
     rest = 1000 * wall / n - sum(per_stage_ms.values())
@@ -109,8 +125,8 @@ def main() -> None:
         f"{wall:.1f} s on one core (best of {len(walls)}): {report.rows / wall:.2f} garments/s"
     )
     for k, v in per_stage_ms.items():
-        print(f"  {k:13s} {v:8.1f} ms per garment")
-    print(f"  {'other':13s} {rest:8.1f} ms per garment (retries, writing, shards, card)")
+        print(f"  {k:15s} {v:8.1f} ms per garment")
+    print(f"  {'other':15s} {rest:8.1f} ms per garment (refused designs, writing, shards, card)")
     print(json.dumps(figures))
 
 

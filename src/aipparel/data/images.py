@@ -50,8 +50,9 @@ what a garment costs is its own panels, the compositing and the PNG encoding.
 from __future__ import annotations
 
 import functools
-import io
 import math
+import struct
+import zlib
 from dataclasses import dataclass, replace
 
 import numba
@@ -104,8 +105,10 @@ BODY_RGB = (214, 206, 198)
 INSIDE_GREY = (120, 120, 128)
 INSIDE_MIX = 0.45
 INSIDE_DARK = 0.72
-#: zlib level of the PNGs: 2 is half the time of 6 for 4% more bytes
-PNG_LEVEL = 2
+#: zlib level of the PNGs (rows unfiltered): 1 takes 0.8 ms for a 256 px picture,
+#: where Pillow's encoder (adaptive row filters) takes 2.0 ms at any level; the
+#: files are 7% larger (20.9 against 19.6 kB on 40 reference patterns)
+PNG_LEVEL = 1
 #: outline tolerance in cm for panel outlines
 TOLERANCE = 0.4
 
@@ -640,9 +643,29 @@ def visible_panels(
 
 
 def png_bytes(img: Image.Image) -> bytes:
-    buf = io.BytesIO()
-    img.save(buf, format="PNG", compress_level=PNG_LEVEL)
-    return buf.getvalue()
+    """An 8-bit RGB PNG of the picture: the rows unfiltered, deflated at
+    :data:`PNG_LEVEL` (what any PNG reader reads; written here because Pillow's
+    encoder always spends its time choosing row filters)."""
+    a = np.asarray(img.convert("RGB"), dtype=np.uint8)
+    h, w, _ = a.shape
+    raw = np.zeros((h, 3 * w + 1), dtype=np.uint8)  # each row: filter byte 0, then RGB
+    raw[:, 1:] = a.reshape(h, 3 * w)
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return (
+            struct.pack(">I", len(data))
+            + kind
+            + data
+            + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+        )
+
+    header = struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)  # 8-bit truecolour
+    return (
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", header)
+        + chunk(b"IDAT", zlib.compress(raw.tobytes(), PNG_LEVEL))
+        + chunk(b"IEND", b"")
+    )
 
 
 def garment_images(

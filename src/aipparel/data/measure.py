@@ -445,15 +445,25 @@ def _bottom_hem(
         n for n, r in roles.items() if r == "waistband"
     )
     if carriers:
-        roots = {}
         lift = 0.0
         if roles[carriers[0]] == "waistband":  # a waistband alone is worn at the waist
             top = max(float(geo.world(n, geo.outline(n))[:, 1].max()) for n in carriers)
             lift = lm.waist - top
-        for n in carriers:
-            pts = geo.outline(n)
-            roots[n] = (pts, geo.world(n, pts)[:, 1] + lift)
+        roots = {}
         members = set(carriers) | bottoms | {n for n, r in roles.items() if r == "waistband"}
+        for n in carriers:
+            # the carrier stands where it is worn: its seams to what hangs below
+            # are anchored at their own height
+            lines = [
+                geo.edge(n, i)
+                for i in range(len(geo.pattern.panels[n].edges))
+                if any(
+                    o in members and o not in carriers for o, _, _ in geo.partner.get((n, i), ())
+                )
+            ]
+            if lines:
+                pts = np.concatenate(lines)
+                roots[n] = (pts, geo.world(n, pts)[:, 1] + lift)
         tops: dict[str, float] = {}
         low = _hang(geo, roots, members, tops)
         reached = [n for n in bottoms if n in low]

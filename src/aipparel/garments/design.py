@@ -344,6 +344,26 @@ class DesignSpace:
         return out
 
     def _read(self, design: Any, complete: bool) -> tuple[dict[str, Value], list[DesignError]]:
+        """The flat values and the errors of a design, remembered for the last
+        few designs read (a dataset build reads each design half a dozen times:
+        caption, edits, builds); keyed by the design's JSON text, so a changed
+        design is read again, and handed out as copies."""
+        try:
+            key = (json.dumps(design, sort_keys=True, allow_nan=True), complete)
+        except (TypeError, ValueError):
+            return self._read_uncached(design, complete)
+        memo = self.__dict__.setdefault("_read_memo", {})
+        hit = memo.get(key)
+        if hit is None:
+            hit = self._read_uncached(design, complete)
+            if len(memo) >= 32:
+                memo.pop(next(iter(memo)))
+            memo[key] = hit
+        return dict(hit[0]), list(hit[1])
+
+    def _read_uncached(
+        self, design: Any, complete: bool
+    ) -> tuple[dict[str, Value], list[DesignError]]:
         found: dict[str, Value] = {}
         errors: list[DesignError] = []
         if not isinstance(design, Mapping):
