@@ -101,8 +101,8 @@ def main() -> None:
         garment_images(pattern)
         stages["two pictures"] += time.perf_counter() - t
         t = time.perf_counter()
-        if pair is not None and pair.edited_pattern is not None:
-            garment_images(pair.edited_pattern)
+        if pair is not None:
+            garment_images(pair.pattern)
         stages["edited pictures"] += time.perf_counter() - t
     n = max(len(rows), 1)
     per_stage_ms = {k: round(1000 * v / n, 1) for k, v in stages.items()}
