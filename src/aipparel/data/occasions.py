@@ -21,7 +21,7 @@ from collections.abc import Mapping
 
 from aipparel.data.rules import with_article
 
-__all__ = ["EVENTS", "occasion", "suited_tags"]
+__all__ = ["EVENTS", "event_for", "occasion", "suited_tags"]
 
 #: (event, tags). Events people type, from everyday to rare.
 EVENTS: tuple[tuple[str, frozenset[str]], ...] = tuple(
@@ -384,6 +384,17 @@ def _a(phrase: str) -> str:
     if phrase.endswith(("s", "trousers", "shorts")) and not phrase.endswith(("ss", "dress")):
         return phrase
     return with_article(phrase)
+
+
+def event_for(facts: Mapping, keywords: set[str], rng: random.Random) -> str:
+    """An event the garment suits, with a place at times ("a vineyard wedding in
+    Tuscany"), for a description that says what the garment is for."""
+    tags = suited_tags(facts, keywords)
+    earned = set(tags)
+    events = [e for e, et in EVENTS if et <= earned] or [
+        e for e, et in EVENTS if (et & _CLIMATE) <= earned
+    ]
+    return rng.choice(events) + rng.choice(_WHERE)
 
 
 def occasion(name: str, facts: Mapping, keywords: set[str], rng: random.Random) -> tuple[str, dict]:

@@ -500,6 +500,39 @@ def _name_phrase(
     return " ".join([*adjectives, name]), said
 
 
+_FOR_WHOM = (
+    "for myself",
+    "for my daughter",
+    "for my mum",
+    "for my mom",
+    "for my partner",
+    "for my sister",
+    "for my sewing class",
+    "for my capsule wardrobe",
+    "as a birthday present",
+    "for a school project",
+    "for my portfolio",
+    "for a fashion student",
+    "for everyday wear",
+    "for weekends",
+    "for work",
+    "for a photo shoot",
+    "for a cosplay",
+    "for my first sewing project",
+    "for my Etsy shop",
+    "for a charity sale",
+)
+
+
+def _purpose(facts: Mapping, traits: list[Trait], rng: random.Random) -> str:
+    """What the garment is for: a person, a use, or an event it suits."""
+    from aipparel.data.occasions import event_for
+
+    if rng.random() < 0.6:
+        return "for " + event_for(facts, {t.keyword for t in traits}, rng)
+    return rng.choice(_FOR_WHOM)
+
+
 def _in_name(phrase: str, facts: Mapping, traits: list[Trait]) -> set[str]:
     """Keywords the garment's name already says ("maxi skirt": maxi; "sleeveless
     top": sleeveless; "hoodie": hood), so that they are not said twice."""
@@ -617,6 +650,8 @@ def describe(
         k = rng.choice((1, 2, 2, 3, 3)) if style != "construction" else 1
         text, mentioned = _partial(phrase, [t for t in traits if t.keyword not in said], rng, k)
         mentioned |= said
+        if style in ("request", "partial") and rng.random() < 0.4:
+            text += " " + _purpose(facts, traits, rng)
         if style == "request":
             a_desc = _a(text)
             text = rng.choice(_REQUESTS).format(a_desc=a_desc)
