@@ -295,16 +295,21 @@ def _join(items: list[str], rng: random.Random) -> str:
     return ", ".join(items[:-1]) + last + items[-1]
 
 
+_PLURAL_NOUNS = frozenset(
+    "sleeves armholes cuffs bands caps heads shoulders lapels legs seams inserts godets gores"
+    " panels tiers levels gathers shorts trousers pants halves sides cuts wedges ends openings"
+    " flares bermudas capris culottes slacks bell-bottoms hot layers details".split()
+)
+
+
 def _plural(phrase: str) -> bool:
-    head = re.split(r",| with | on | at | to ", phrase)[0].split()
+    """Whether a noun phrase is plural: its head noun (the last word before a
+    "with", "on", "to" ...), or its first word ("legs tapering to the hem")."""
+    head = re.split(r",| with | on | at | to | that ", phrase)[0].split()
     if not head:
         return False
-    word = head[-1].lower()
-    return (
-        word.endswith(("s", "ies"))
-        and not word.endswith(("ss", "dress", "us"))
-        or word in ("jeans",)
-    )
+    last, first = head[-1].lower(), head[0].lower()
+    return last in _PLURAL_NOUNS or first in _PLURAL_NOUNS or phrase[:1].isdigit()
 
 
 def _a(phrase: str) -> str:
@@ -1018,7 +1023,7 @@ _JOINS = {
     ),
     ("pants", "waistband"): (
         "The trousers are finished with a waistband.",
-        "A waistband is stitched to the top of the legs.",
+        "A waistband is stitched to the legs at the waist.",
     ),
     ("godet", "skirt"): (
         "Godets are inserted between the skirt panels.",
