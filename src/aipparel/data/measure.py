@@ -464,6 +464,11 @@ def _bottom_hem(
             if lines:
                 pts = np.concatenate(lines)
                 roots[n] = (pts, geo.world(n, pts)[:, 1] + lift)
+        if roles[carriers[0]] == "torso" and roots:
+            # worn, the seam under a bodice is level, at the height of its highest
+            # part: the back's (a front lies lower only by what the bust takes up)
+            level = max(float(v.min()) for _, v in roots.values())
+            roots = {n: (pts, np.full(len(pts), level)) for n, (pts, _) in roots.items()}
         tops: dict[str, float] = {}
         low = _hang(geo, roots, members, tops)
         reached = [n for n in bottoms if n in low]
