@@ -156,13 +156,22 @@ def side_of(name: str) -> str | None:
 
 
 def _resample(line: np.ndarray, spacing: float = SPACING) -> np.ndarray:
-    seg = np.linalg.norm(np.diff(line, axis=0), axis=1)
-    total = float(seg.sum())
+    d = np.diff(line, axis=0)
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(d[:, 0], d[:, 1]))])
+    total = float(s[-1])
     if total <= 0:
         return line[:1]
-    s = np.concatenate([[0.0], np.cumsum(seg)])
-    t = np.linspace(0.0, total, max(2, int(np.ceil(total / spacing)) + 1))
+    n = max(2, int(np.ceil(total / spacing)) + 1)
+    t = _unit(n) * total
     return np.column_stack([np.interp(t, s, line[:, 0]), np.interp(t, s, line[:, 1])])
+
+
+@cache
+def _unit(n: int) -> np.ndarray:
+    """``n`` evenly spaced numbers from 0 to 1 (shared, read-only)."""
+    out = np.linspace(0.0, 1.0, n)
+    out.flags.writeable = False
+    return out
 
 
 def _closed(panel: Panel) -> np.ndarray:
@@ -237,9 +246,7 @@ def _hang(
                     v_here = _values(here, pts, vals)
                     # stitched edges run against each other unless the seam is right-to-wrong
                     v_there = np.interp(
-                        np.linspace(0.0, 1.0, len(there)),
-                        np.linspace(0.0, 1.0, len(here)),
-                        v_here if right_wrong else v_here[::-1],
+                        _unit(len(there)), _unit(len(here)), v_here if right_wrong else v_here[::-1]
                     )
                     anchors.setdefault(other, []).append((there, v_there))
                     nxt.add(other)
@@ -553,9 +560,7 @@ def _sleeve(geo: _Geometry, roles: Mapping[str, str], side: str, lm: Landmarks) 
                 here, there = geo.edge(n, i), geo.edge(other, j)
                 v = -((here - shoulder) @ axis)
                 v_there = np.interp(
-                    np.linspace(0.0, 1.0, len(there)),
-                    np.linspace(0.0, 1.0, len(here)),
-                    v if right_wrong else v[::-1],
+                    _unit(len(there)), _unit(len(here)), v if right_wrong else v[::-1]
                 )
                 old = roots.get(other)
                 roots[other] = (
