@@ -167,17 +167,7 @@ __all__ = [
     "rule_weights",
 ]
 
-try:  # measured sleeve bands; rules.py may define them (captions use the same)
-    from aipparel.data.rules import MEASURED_SLEEVE_LENGTHS  # type: ignore[attr-defined]
-except ImportError:
-    #: sleeve length words on ``Sleeve.fraction`` (measured length incl. cuff / arm)
-    MEASURED_SLEEVE_LENGTHS: tuple[tuple[float, str], ...] = (
-        (0.38, "cap"),
-        (0.53, "short"),
-        (0.68, "elbow-length"),
-        (0.86, "three-quarter"),
-        (float("inf"), "long"),
-    )
+from aipparel.data.rules import MEASURED_SLEEVE_LENGTHS  # noqa: E402  (the captions' bands)
 
 LENGTH_STEP = 0.5  # lengths change by 50% of the garment's length, up or down
 MIN_SHARE = 0.5  # a clipped length change must keep this share of the intended one

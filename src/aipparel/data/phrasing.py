@@ -769,58 +769,41 @@ _FABRIC_FRAMES = (
     "Lovely made up in {f}.",
     "Fabric ideas: {f}.",
 )
-_PAIRINGS = {
-    "british": (
-        "trainers",
-        "a denim jacket",
-        "ankle boots",
-        "ballet flats",
-        "loafers",
-        "strappy sandals",
-        "a cropped cardigan",
-        "a trench coat",
-        "a leather belt",
-        "a chunky jumper",
-        "court shoes",
-        "wellies",
-        "a straw hat",
-        "a tote bag",
-        "espadrilles",
-        "a silk scarf",
-        "brogues",
-        "knee-high boots",
-        "a bomber jacket",
-        "a waistcoat",
-        "mules",
-        "plimsolls",
-        "a beret",
-    ),
-    "american": (
-        "sneakers",
-        "a denim jacket",
-        "ankle boots",
-        "ballet flats",
-        "loafers",
-        "strappy sandals",
-        "a cropped cardigan",
-        "a trench coat",
-        "a leather belt",
-        "a chunky sweater",
-        "pumps",
-        "rain boots",
-        "a straw hat",
-        "a tote bag",
-        "espadrilles",
-        "a silk scarf",
-        "oxfords",
-        "knee-high boots",
-        "a bomber jacket",
-        "a vest",
-        "mules",
-        "canvas shoes",
-        "a beanie",
-    ),
-}
+_PAIRINGS = (
+    "a denim jacket",
+    "ankle boots",
+    "ballet flats",
+    "loafers",
+    "strappy sandals",
+    "a cropped cardigan",
+    "a trench coat",
+    "a leather belt",
+    "a straw hat",
+    "a tote bag",
+    "espadrilles",
+    "a silk scarf",
+    "knee-high boots",
+    "a bomber jacket",
+    "mules",
+    "a beret",
+)
+#: pairings named differently in British and American English
+_PAIRINGS_SPELT = (
+    ("trainers", "sneakers"),
+    ("a chunky jumper", "a chunky sweater"),
+    ("court shoes", "pumps"),
+    ("wellies", "rain boots"),
+    ("brogues", "oxfords"),
+    ("a waistcoat", "a vest"),
+    ("plimsolls", "canvas shoes"),
+)
+
+
+def _pairings(spelling: str) -> tuple[str, ...]:
+    side = 0 if spelling == "british" else 1
+    return _PAIRINGS + tuple(pair[side] for pair in _PAIRINGS_SPELT)
+
+
 _PAIR_FRAMES = (
     "Pair it with {p} and {q}.",
     "Style it with {p}.",
@@ -961,7 +944,7 @@ def extras(
     fabrics = _pick([f for c in char for f in _FABRICS.get(c, ())], rng, rng.choice((2, 3)))
     joined = ", ".join(fabrics[:-1]) + " or " + fabrics[-1] if len(fabrics) > 1 else fabrics[0]
     pool.append(rng.choice(_FABRIC_FRAMES).format(f=joined))
-    p, q = _pick(_PAIRINGS[spelling], rng, 2)
+    p, q = _pick(_pairings(spelling), rng, 2)
     pool.append(rng.choice(_PAIR_FRAMES).format(p=p, q=q))
     moods = _pick([x for c in char for x in _MOODS.get(c, ())], rng, 2)
     if len(moods) == 2:
