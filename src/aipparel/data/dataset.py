@@ -1152,8 +1152,9 @@ IMAGE_NOTE = (
     "The front and back images stand in for GarmentCodeData's draped renders. "
     "GarmentCodeData shows each garment simulated on a body; these pictures are the "
     "pattern's panels placed in 3D by their rotation and translation (before draping), "
-    "projected orthographically from the front and from the back, one flat colour per "
-    "panel, in a fixed {side:g} cm square around the mean body, {size} x {size} px PNG."
+    "shaded as surfaces under a fixed light, in front of GarmentCode's mean body, seen "
+    "from the front and from the back by a camera turned 22 degrees and raised 10, "
+    "framed to fill the picture (the square is in `image_frame`), {size} x {size} px PNG."
 )
 
 COLUMN_DOCS = (
@@ -1166,14 +1167,21 @@ COLUMN_DOCS = (
     ("keywords", "list of strings", "rule-based keywords"),
     ("description", "string or null", "natural-language description (null: none known)"),
     ("occasion", "string or null", "an occasion the garment suits (null: none known)"),
-    ("edit_rule", "string or null", "the edit rule family"),
-    ("edit_modification", "string or null", "the modification made (one of the describable edits)"),
-    ("edit_forward", "string or null", "instruction turning the garment into the edited one"),
-    ("edit_reverse", "string or null", "instruction turning the edited garment back"),
-    ("edited_design", "string (JSON) or null", "the edited design parameters"),
-    ("edited_specification", "string (JSON) or null", "the edited sewing pattern"),
+    (
+        "attributes",
+        "string (JSON) or null",
+        "what the text was made from: the measured garment, keywords, the description's "
+        "style and mentioned keywords, the occasion's event and tag",
+    ),
     ("front_png", "binary", "front picture, PNG bytes"),
     ("back_png", "binary", "back picture, PNG bytes"),
+    ("image_frame", "list of 3 floats or null", "the pictures' square: x_min, y_min, side (cm)"),
+    (
+        "edits",
+        "list of structs",
+        "edit pairs: rule, modification, forward and reverse instructions, edited design "
+        "and pattern (JSON), pictures of the edited garment and their frame",
+    ),
 )
 
 
@@ -1209,7 +1217,6 @@ def dataset_card(
     ``gcd``) ``attempts`` counts the garment folders found and ``missing`` what
     was missing by what.
     """
-    from aipparel.data.images import BODY_FRAME
 
     n = len(stats)
     splits = Counter(s["split"] for s in stats)
@@ -1249,7 +1256,7 @@ def dataset_card(
             "CVPR 2025, section 3.1).",
             "",
         ]
-    image_note = IMAGE_NOTE.format(side=BODY_FRAME[2], size=args.get("image_size", DEFAULT_SIZE))
+    image_note = IMAGE_NOTE.format(size=args.get("image_size", DEFAULT_SIZE))
     if gcd:
         image_note = (
             "The front and back images are GarmentCodeData's own renders of the draped "
