@@ -940,7 +940,6 @@ def extras(
     char = _character(facts, kw)
     pool: list[str] = []
     pool += _measured(facts, rng)
-    fam = rng.choice(char)
     fabrics = _pick([f for c in char for f in _FABRICS.get(c, ())], rng, rng.choice((2, 3)))
     joined = ", ".join(fabrics[:-1]) + " or " + fabrics[-1] if len(fabrics) > 1 else fabrics[0]
     pool.append(rng.choice(_FABRIC_FRAMES).format(f=joined))
@@ -965,7 +964,6 @@ def extras(
             else "any"
         )
     pool.append(rng.choice(_SEASON_FRAMES).format(s=rng.choice(_SEASONS[season])))
-    del fam
     return _pick(pool, rng, rng.choice((1, 2, 2, 3)))
 
 

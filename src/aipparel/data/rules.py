@@ -36,8 +36,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from aipparel.data.measure import Measures
-from aipparel.garments import DesignError, DesignSpace
+from aipparel.data.measure import Measures, measure
+from aipparel.garments import DesignError, DesignSpace, GarmentError, build
 
 # --- thresholds: (upper bound, word); a value below the bound gets the word ---
 
@@ -313,11 +313,12 @@ def _top_traits(v: dict, m: Measures) -> tuple[list[Trait], dict]:
         and len({words[x] for x in present}) <= 1
         and (len({bool(sleeves[x].cuff) for x in present}) <= 1)
     )
-    if len(present) == 2 and same and halves[1][1] is first:
-        sl, facts["sleeves"] = _sleeve_traits(first["sleeve"], sleeves["right"], words["right"])
-        traits += sl
-    elif len(present) == 2 and same:
-        sl, facts["sleeves"] = _sleeve_traits(first["sleeve"], sleeves["right"], words["right"])
+    if len(present) == 2 and same:
+        # the halves' sleeves say the same only if their shapes read alike too
+        said = [_sleeve_traits(h["sleeve"], sleeves[side], words[side]) for side, h in halves]
+        same = {t.keyword for t in said[0][0]} == {t.keyword for t in said[1][0]}
+    if len(present) == 2 and same:
+        sl, facts["sleeves"] = said[0]
         traits += sl
     elif not present:
         sl, _ = _sleeve_traits({**first["sleeve"], "sleeveless": True}, None, None)
@@ -605,9 +606,6 @@ def traits(
 
     Raises ``DesignError`` for a faulty design or one with no parts at all.
     """
-    from aipparel.data.measure import measure
-    from aipparel.garments import GarmentError, build
-
     v = (space or _default_space()).to_values(design)
     upper, bottom, wb = v["meta"]["upper"], v["meta"]["bottom"], v["meta"]["wb"]
     if not (upper or bottom or wb):
