@@ -8,7 +8,6 @@ into ``build_dataset(rewrite=...)``, against a local fake endpoint."""
 from __future__ import annotations
 
 import base64
-import copy
 import json
 import random
 import re
@@ -40,14 +39,7 @@ SPACE = DesignSpace.default()
 
 def design(changes: dict[str, object]) -> dict:
     """The default design (values form) with a few dotted-path values changed."""
-    values = copy.deepcopy(SPACE.defaults())
-    for path, value in changes.items():
-        *groups, leaf = path.split(".")
-        node = values
-        for g in groups:
-            node = node[g]
-        node[leaf] = value
-    return values
+    return SPACE.to_values(changes)
 
 
 def built(changes: dict[str, object]) -> tuple[dict, Pattern]:

@@ -4,7 +4,6 @@ on a tiny build."""
 
 from __future__ import annotations
 
-import copy
 import json
 import shutil
 from dataclasses import replace
@@ -32,14 +31,8 @@ runner = CliRunner()
 
 
 def design(changes: dict[str, object]) -> dict:
-    values = copy.deepcopy(SPACE.defaults())
-    for path, value in changes.items():
-        *groups, leaf = path.split(".")
-        node = values
-        for g in groups:
-            node = node[g]
-        node[leaf] = value
-    return values
+    """The default design (values form) with a few dotted-path values changed."""
+    return SPACE.to_values(changes)
 
 
 #: garments the claims are judged against, built from designs
