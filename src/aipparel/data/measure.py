@@ -19,12 +19,16 @@ point ``x`` of a panel, ``value(x) = max over anchor points a (value(a) - |x - a
 the point hangs as low as the cloth allows below its highest anchor.
 
 - **Bottoms** (skirts, trousers, with their godets, tiers and cuffs) hang from
-  their waist seam: the edges GarmentCode labels ``lower_interface`` or, where
-  there is none, the edges stitched to a waistband or bodice (else the highest
-  edge); anchors start at their world height. The lowest value is the hem height
-  above the floor.
-- **Sleeves** with their cuffs hang from the armhole seam (edges stitched to the
-  bodice), anchors at 0: the greatest distance is the sleeve's length.
+  what they are sewn to. GarmentCode leaves gaps between stacked parts before
+  simulation, so the chain starts at the part that stands where it is worn: the
+  bodice (its seams to what hangs below at one level, the back's height), then
+  the waistband, then the bottom; with no bodice the waistband, its top at the
+  body's waist; a lone bottom from its own waist seam (edges labelled
+  ``lower_interface``, else its highest edge) at its world height. The lowest
+  value is the hem height above the floor.
+- **Sleeves** are measured from the shoulder point (the highest end of the
+  armhole seam) along the sleeve's axis to its end; a cuff then hangs from the
+  sleeve's end seam, so the length includes it.
 - **Tops**: bodice panels stand upright, so the hem is their lowest world point.
 
 Body landmarks (:class:`Landmarks`) come from GarmentCode's measurements: the
