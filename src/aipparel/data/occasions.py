@@ -3,12 +3,14 @@ garment suits it.
 
 Every event carries *tags* (``formal``, ``warm``, ``cold``, ``office``,
 ``party``, ``active``, ``casual``, ``beach``, ``evening``); a garment suits the
-tags its measured traits earn (:func:`suited_tags`): a hood, a turtleneck or
-long sleeves earn ``cold``; short or no sleeves with a short bottom ``warm`` and
-``beach``; a floor-length or maxi skirt, or a fitted dress to below the knee,
-``formal`` and ``evening``; lapels, a pencil skirt or full-length trousers
-``office``; a mini length, a strapless top or a full skirt ``party``; shorts,
-trousers and loose tops ``active``; everything ``casual``. An occasion is drawn
+tags its measured traits earn (:func:`suited_tags`): a hood, a turtleneck, or
+long sleeves on every side with no bottom or a long one earn ``cold``; short,
+small or no sleeves with no bottom or a short one ``warm`` and ``beach`` (short
+trousers ``warm``); a floor-length or maxi skirt ``formal`` and ``evening``, a
+fitted dress to the knee or mid-calf ``formal``; lapels, a pencil skirt or
+full-length trousers ``office`` (never a micro-mini or short shorts); a mini
+skirt, a strapless top or a full skirt ``party``; trousers and loose tops
+``active``; everything ``casual``. An occasion is drawn
 from the events whose tags the garment has (the most specific tag first), put
 in a user's question or a stylist's answer, with a reason that names only
 traits the garment has. The checker (:mod:`aipparel.data.check`) re-reads both.
