@@ -6,7 +6,7 @@ data:
   train_split: train
   val_split: validation
   task_mix: {image: 3, description: 1, occasion: 1, image_text: 4, edit: 1}
-  max_length: 1024
+  max_length: 2048
   batching: bucket
 model:
   backbone: small_llama

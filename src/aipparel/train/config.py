@@ -68,8 +68,9 @@ class DataConfig(_Section):
     train_split: str = "train"
     val_split: str = "validation"
     task_mix: dict[str, float] = Field(default_factory=lambda: dict(PAPER_TASK_MIX))
-    max_length: int = Field(1024, ge=16, le=65536)
-    batching: Literal["bucket", "pack"] = "bucket"
+    max_length: int = Field(2048, ge=16, le=65536)
+    batching: Literal["bucket"] = "bucket"
+    bucket: int = Field(8, ge=1, le=64)  # candidates per batch slot (aipparel.train.data)
     feature_cache: str | None = None  # frozen-encoder features; default beside the shards
     workers: int = Field(0, ge=0, le=64)
 

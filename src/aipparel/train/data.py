@@ -1,0 +1,238 @@
+"""Training batches from built datasets: task mixing, length bucketing, resumable order.
+
+The rows of the Parquet shards ``aipparel data build`` wrote become samples of
+five tasks (the paper's, with text split in two):
+
+| task | needs in the row | the prompt gives |
+|---|---|---|
+| ``image`` | a front picture | the picture |
+| ``description`` | a description | the description (``text`` task) |
+| ``occasion`` | an occasion | the occasion |
+| ``image_text`` | a picture and a description | both |
+| ``edit`` | an edit pair with a built edited pattern | the source pattern and the forward instruction; the answer is the edited pattern (each of a row's pairs is a sample) |
+
+**Mixing.** Every batch is of one task (so a batch's rows all have the same
+number of image placeholders, as the model needs), drawn by the configured
+shares; a task with no data in the shards is left out with a warning and the
+shares of the others renormalised.
+
+**Bucketing.** A batch's rows are drawn as ``bucket x batch_size`` candidates
+of its task, those longer than ``max_length`` dropped (with the first phrasings;
+another phrasing may add a few tokens), sorted by token length, and the run of
+``batch_size`` neighbours starting at a drawn place is taken: rows of similar
+length, little padding. Token lengths are computed once per (row, task).
+
+**Resumable.** Batch ``k`` is a pure function of ``(seed, k)``: the task, the
+rows, the phrasings and stitch permutations are drawn from
+``numpy.random.default_rng([seed, k, ...])``. A run resumed at step ``k`` sees
+exactly the batches an uninterrupted one would, with no data-loader state.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from PIL import Image
+
+from aipparel.data.dataset import GarmentSample, read_dataset
+from aipparel.model.prompts import Example, build_example, collate
+from aipparel.pattern.spec import Pattern, from_spec
+from aipparel.tokenizer.commands import PatternTokenizer
+
+__all__ = ["BUCKET", "Batch", "TrainingData", "padding_waste"]
+
+BUCKET = 8  # candidates per batch slot drawn to find rows of similar length (8: 8.9% padding on 60 batches of 16, 4: 13.8%, 1: 43.4%)
+_PROMPT_TASK = {"description": "text"}  # our task names -> the prompt's
+
+
+@dataclass(frozen=True)
+class _Sample:
+    row: int
+    edit: int = -1  # which edit pair of the row (edit task)
+
+
+@dataclass
+class Batch:
+    """One step's batch: the task, the collated tensors, the examples."""
+
+    task: str
+    tensors: dict
+    examples: list[Example]
+    pixel_values: object | None = None  # (B, 3, S, S) in [-1, 1] for image tasks
+    samples: tuple = ()  # the (row, edit) samples drawn
+
+    @property
+    def tokens(self) -> int:
+        return int(sum(len(e) for e in self.examples))
+
+    @property
+    def padded(self) -> int:
+        return int(self.tensors["input_ids"].numel())
+
+
+def padding_waste(batches: Sequence[Batch]) -> float:
+    """Share of the padded positions of ``batches`` that carry no token."""
+    padded = sum(b.padded for b in batches)
+    return 1.0 - sum(b.tokens for b in batches) / padded if padded else 0.0
+
+
+class TrainingData:
+    """The samples of ``split`` in ``folders`` and the batches drawn from them."""
+
+    def __init__(
+        self,
+        folders: Sequence[str | os.PathLike],
+        tokenizer: PatternTokenizer,
+        shares: Mapping[str, float],
+        *,
+        split: str = "train",
+        seed: int = 0,
+        n_image_tokens: int = 0,
+        image_size: int = 224,
+        max_length: int = 1024,
+        bucket: int = BUCKET,
+    ):
+        self.tok = tokenizer
+        self.seed = int(seed)
+        self.n_image_tokens = int(n_image_tokens)
+        self.image_size = int(image_size)
+        self.max_length = int(max_length)
+        self.bucket = max(1, int(bucket))
+        self.rows: list[GarmentSample] = [
+            s for folder in folders for s in read_dataset(folder, split=split)
+        ]
+        self._patterns: dict[tuple[int, int], Pattern] = {}
+        self._lengths: dict[tuple[str, _Sample], int] = {}
+        pools = self._pools()
+        wanted = {t: float(v) for t, v in shares.items() if v > 0}
+        if self.n_image_tokens <= 0:
+            for t in ("image", "image_text"):
+                if t in wanted:
+                    warnings.warn(f"task {t}: the model takes no images; left out", stacklevel=2)
+                    wanted.pop(t)
+        for t in list(wanted):
+            if not pools.get(t):
+                warnings.warn(f"task {t}: no data in the shards; left out", stacklevel=2)
+                wanted.pop(t)
+        if not wanted:
+            raise ValueError("no task of the mix has data in the shards")
+        total = sum(wanted.values())
+        self.tasks = tuple(sorted(wanted))
+        self.shares = np.array([wanted[t] / total for t in self.tasks])
+        self.pools = {t: pools[t] for t in self.tasks}
+
+    # ------------------------------------------------------------------ samples
+
+    def _pools(self) -> dict[str, list[_Sample]]:
+        pools: dict[str, list[_Sample]] = {t: [] for t in _TASKS}
+        for i, r in enumerate(self.rows):
+            picture = bool(r.front_png)
+            if picture:
+                pools["image"].append(_Sample(i))
+            if r.description:
+                pools["description"].append(_Sample(i))
+                if picture:
+                    pools["image_text"].append(_Sample(i))
+            if r.occasion:
+                pools["occasion"].append(_Sample(i))
+            for k, e in enumerate(r.edits):
+                if e.get("edited_specification") is not None and e.get("forward"):
+                    pools["edit"].append(_Sample(i, k))
+        return pools
+
+    def _pattern(self, row: int, edit: int = -1) -> Pattern:
+        key = (row, edit)
+        if key not in self._patterns:
+            r = self.rows[row]
+            spec = r.specification if edit < 0 else r.edits[edit]["edited_specification"]
+            self._patterns[key] = from_spec(spec)
+        return self._patterns[key]
+
+    def example(self, task: str, s: _Sample, rng: np.random.Generator | None = None) -> Example:
+        """The tokenized sample (phrasings drawn from ``rng``; the first ones without)."""
+        r = self.rows[s.row]
+        kw: dict = {}
+        answer = self._pattern(s.row)
+        if task in ("description", "image_text"):
+            kw["description"] = r.description
+        if task == "occasion":
+            kw["occasion"] = r.occasion
+        if task == "edit":
+            kw["instruction"] = r.edits[s.edit]["forward"]
+            kw["source"] = answer
+            answer = self._pattern(s.row, s.edit)
+        n_img = self.n_image_tokens if task in ("image", "image_text") else 0
+        stitch = None if rng is None else int(rng.integers(0, 2**31 - 1))
+        return build_example(
+            self.tok,
+            _PROMPT_TASK.get(task, task),
+            answer,
+            n_image_tokens=n_img,
+            rng=rng,
+            stitch_seed=stitch,
+            **kw,
+        )
+
+    def length(self, task: str, s: _Sample) -> int:
+        """Token length of a sample (with the first phrasings), computed once."""
+        key = (task, s)
+        if key not in self._lengths:
+            self._lengths[key] = len(self.example(task, s))
+        return self._lengths[key]
+
+    def pixels(self, rows: Sequence[int]):
+        """Front pictures as a (B, 3, S, S) float tensor in [-1, 1]."""
+        import torch
+
+        out = np.empty((len(rows), 3, self.image_size, self.image_size), dtype=np.float32)
+        for i, row in enumerate(rows):
+            img = Image.open(io.BytesIO(self.rows[row].front_png)).convert("RGB")
+            if img.size != (self.image_size, self.image_size):
+                img = img.resize((self.image_size, self.image_size), Image.Resampling.BILINEAR)
+            a = np.asarray(img, dtype=np.float32) / 127.5 - 1.0
+            out[i] = a.transpose(2, 0, 1)
+        return torch.from_numpy(out)
+
+    # ------------------------------------------------------------------ batches
+
+    def task_of(self, step: int) -> str:
+        rng = np.random.default_rng([self.seed, int(step), 0])
+        return self.tasks[int(rng.choice(len(self.tasks), p=self.shares))]
+
+    def batch(self, step: int, batch_size: int) -> Batch:
+        """The batch of step ``step`` (a pure function of the seed and the step)."""
+        task = self.task_of(step)
+        pool = self.pools[task]
+        rng = np.random.default_rng([self.seed, int(step), 1])
+        n = min(len(pool), self.bucket * batch_size)
+        picks = rng.choice(len(pool), size=n, replace=len(pool) < n)
+        candidates = sorted(
+            (s for s in (pool[int(i)] for i in picks) if self.length(task, s) <= self.max_length),
+            key=lambda s: self.length(task, s),
+        )
+        if not candidates:
+            raise ValueError(
+                f"step {step}: every {task} sample drawn is longer than data.max_length "
+                f"{self.max_length}"
+            )
+        k = min(batch_size, len(candidates))
+        start = int(rng.integers(0, len(candidates) - k + 1))
+        chosen = candidates[start : start + k]
+        if len(chosen) < batch_size:  # a pool smaller than a batch: repeat it
+            chosen = [chosen[i % len(chosen)] for i in range(batch_size)]
+        examples = []
+        for j, s in enumerate(chosen):
+            examples.append(
+                self.example(task, s, np.random.default_rng([self.seed, int(step), 2, j]))
+            )
+        tensors = collate(examples, self.tok.text.pad_token_id)
+        pixels = self.pixels([s.row for s in chosen]) if task in ("image", "image_text") else None
+        return Batch(task, tensors, examples, pixels, tuple(chosen))
+
+
+_TASKS = ("image", "description", "occasion", "image_text", "edit")

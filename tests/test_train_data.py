@@ -1,0 +1,118 @@
+"""Training batches from a built dataset: one task a batch, mixed by share, similar
+lengths, a pure function of (seed, step)."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from aipparel.data.dataset import build_dataset
+from aipparel.model import add_image_token
+from aipparel.model.prompts import IMAGE_TOKEN
+from aipparel.tokenizer import PatternTokenizer, build_text_tokenizer
+from aipparel.train.config import PAPER_TASK_MIX
+from aipparel.train.data import TrainingData, padding_waste
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("ds") / "ds"
+    build_dataset(out, num=16, seed=3, edits_per_garment=2, image_size=64)
+    return out
+
+
+@pytest.fixture(scope="module")
+def tok() -> PatternTokenizer:
+    text = build_text_tokenizer()
+    add_image_token(text)
+    return PatternTokenizer(text)
+
+
+def data(built, tok, **kw) -> TrainingData:
+    kw.setdefault("n_image_tokens", 4)
+    kw.setdefault("image_size", 64)
+    return TrainingData([built], tok, PAPER_TASK_MIX, **kw)
+
+
+def test_batches_are_a_pure_function_of_seed_and_step(built, tok) -> None:
+    a, b = data(built, tok, seed=5), data(built, tok, seed=5)
+    for step in (0, 7, 3):  # any order: no loader state
+        x, y = a.batch(step, 4), b.batch(step, 4)
+        assert x.task == y.task
+        assert all(torch.equal(x.tensors[k], y.tensors[k]) for k in x.tensors)
+    other = data(built, tok, seed=6)
+    assert any(
+        not torch.equal(a.batch(s, 4).tensors["input_ids"], other.batch(s, 4).tensors["input_ids"])
+        for s in range(5)
+    )
+
+
+def test_one_task_a_batch_mixed_by_share(built, tok) -> None:
+    d = data(built, tok)
+    tasks = [d.task_of(s) for s in range(4000)]
+    for t, share in zip(d.tasks, d.shares, strict=True):
+        assert abs(tasks.count(t) / len(tasks) - share) < 0.03
+    assert d.shares == pytest.approx([PAPER_TASK_MIX[t] / 10 for t in d.tasks])
+
+
+def test_image_batches_carry_pictures_and_placeholders(built, tok) -> None:
+    d = data(built, tok)
+    image_id = tok.text.convert_tokens_to_ids(IMAGE_TOKEN)
+    seen = set()
+    for step in range(40):
+        b = d.batch(step, 3)
+        n_img = (b.tensors["input_ids"] == image_id).sum(dim=1)
+        if b.task in ("image", "image_text"):
+            assert b.pixel_values.shape == (3, 3, 64, 64)
+            assert float(b.pixel_values.min()) >= -1.0 and float(b.pixel_values.max()) <= 1.0
+            assert torch.all(n_img == 4)
+        else:
+            assert b.pixel_values is None and torch.all(n_img == 0)
+        seen.add(b.task)
+    assert seen == set(PAPER_TASK_MIX)
+
+
+def test_bucketing_wastes_less_padding(built, tok) -> None:
+    plain = data(built, tok, bucket=1)
+    bucketed = data(built, tok, bucket=8)
+    w1 = padding_waste([plain.batch(s, 4) for s in range(30)])
+    w8 = padding_waste([bucketed.batch(s, 4) for s in range(30)])
+    assert w8 < w1
+
+
+def test_tasks_without_data_are_left_out_with_a_warning(tmp_path, tok) -> None:
+    out = tmp_path / "noedits"
+    build_dataset(out, num=6, seed=2, edits_per_garment=0, image_size=64)
+    with pytest.warns(UserWarning, match="task edit: no data"):
+        d = TrainingData([out], tok, PAPER_TASK_MIX, n_image_tokens=4, image_size=64)
+    assert "edit" not in d.tasks and sum(d.shares) == pytest.approx(1.0)
+    with pytest.warns(UserWarning, match="takes no images"):
+        d = TrainingData([out], tok, PAPER_TASK_MIX, n_image_tokens=0)
+    assert set(d.tasks) == {"description", "occasion"}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises(ValueError, match="no task of the mix has data"):
+            TrainingData([out], tok, {"edit": 1.0})
+
+
+def test_samples_longer_than_max_length_are_not_drawn(built, tok) -> None:
+    d = data(built, tok, max_length=100000)
+    lengths = sorted(len(e) for s in range(20) for e in d.batch(s, 4).examples)
+    cut = int(np.median(lengths))
+    short = data(built, tok, max_length=cut)
+    drawn = 0
+    for step in range(40):
+        try:
+            b = short.batch(step, 4)
+        except ValueError:  # every candidate of this step's task is too long
+            continue
+        assert all(short.length(b.task, x) <= cut for x in b.samples)
+        drawn += 1
+    assert drawn > 0
+    tiny = data(built, tok, max_length=20)
+    with pytest.raises(ValueError, match="longer than data.max_length 20"):
+        tiny.batch(0, 4)
