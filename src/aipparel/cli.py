@@ -513,6 +513,65 @@ def data_build(
     typer.echo(report.summary())
 
 
+@app.command("train")
+def train_command(
+    config: Path = typer.Argument(
+        ..., help="training configuration (YAML), e.g. configs/default_cpu.yaml"
+    ),
+    overrides: list[str] = typer.Argument(
+        None, help="dotted.key=value overrides, e.g. optim.lr=3e-4"
+    ),
+) -> None:
+    """Train a model as CONFIG says (resuming from the last checkpoint in its run
+    folder). Writes metrics.jsonl, TensorBoard events and checkpoints there."""
+    import warnings
+
+    from aipparel.train.config import ConfigError, load_config
+
+    try:
+        cfg = load_config(config, list(overrides or ()))
+    except ConfigError as err:
+        _fail(str(err))
+    if not cfg.data.shards:
+        _fail(f"{config}: data.shards: give the dataset folders to train on")
+    for folder in cfg.data.shards:
+        if not (Path(folder) / "data").is_dir():
+            _fail(f"{config}: data.shards: {folder} is not a built dataset (no data/ folder)")
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from aipparel.train.loop import train
+
+    warnings.simplefilter("ignore", FutureWarning)
+    columns = (
+        TextColumn("step {task.completed}/{task.total}"),
+        BarColumn(),
+        TextColumn("{task.description}"),
+        TimeRemainingColumn(),
+    )
+    try:
+        with Progress(*columns, console=_stderr_console(), transient=True) as bar:
+            task = bar.add_task("", total=cfg.optim.max_steps)
+
+            def progress(row: dict) -> None:
+                bar.update(
+                    task,
+                    completed=row["step"],
+                    description=(
+                        f"loss {row['loss']:.3f} ce {row['ce']:.3f} l2 {row['regression']:.3f} "
+                        f"lr {row['lr']:.2e} {row['tokens_per_s']:.0f} tok/s"
+                    ),
+                )
+
+            result = train(cfg, progress=progress)
+    except ValueError as err:
+        _fail(f"{config}: {err}")
+    state = "stopped at" if result.interrupted else "finished at"
+    typer.echo(
+        f"{state} step {result.end_step} of {cfg.optim.max_steps} (started at "
+        f"{result.start_step}); run folder {result.out_dir}"
+    )
+
+
 @data_app.command("check")
 def data_check(
     folder: Path = typer.Argument(..., help="a dataset folder written by `aipparel data build`"),

@@ -131,7 +131,7 @@ class OptimConfig(_Section):
     clip: float | None = Field(1.0, gt=0)
     bf16: bool = True  # where the device supports it
     seed: int = Field(0, ge=0)
-    regression_weight: float = Field(1.0, ge=0)
+    regression_weight: float = Field(0.1, ge=0)  # the model's default (AIpparelConfig)
 
     @field_validator("betas")
     @classmethod

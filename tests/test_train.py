@@ -1,0 +1,124 @@
+"""aipparel train: a tiny model trains from a built dataset, stops, resumes to the
+same losses, and logs what it did."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from aipparel.cli import app
+from aipparel.data.dataset import build_dataset
+from aipparel.train.config import load_config
+from aipparel.train.loop import train
+
+runner = CliRunner()
+TINY = [
+    "model.image_encoder=null",
+    "model.small.hidden=32",
+    "model.small.layers=1",
+    "model.small.heads=2",
+    "optim.batch_size=3",
+    "optim.warmup_steps=2",
+    "log.log_every=1",
+    "log.save_every=100",
+]
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("ds") / "ds"
+    build_dataset(out, num=10, seed=4, edits_per_garment=1, image_size=64)
+    return out
+
+
+def cfg(built: Path, out: Path, *more: str):
+    return load_config(None, [f"data.shards=[{built}]", f"log.out_dir={out}", *TINY, *more])
+
+
+def test_a_stopped_run_resumes_to_the_uninterrupted_losses(built, tmp_path) -> None:
+    whole = train(cfg(built, tmp_path / "a", "optim.max_steps=6"))
+    assert sorted(whole.losses) == list(range(6)) and not whole.interrupted
+    first = train(cfg(built, tmp_path / "b", "optim.max_steps=6"), stop_after=3)
+    assert first.interrupted and first.end_step == 3
+    assert (tmp_path / "b" / "checkpoints" / "step-3").is_dir()
+    rest = train(cfg(built, tmp_path / "b", "optim.max_steps=6"))
+    assert rest.start_step == 3 and rest.end_step == 6
+    resumed = {**first.losses, **rest.losses}
+    assert resumed == pytest.approx(whole.losses, rel=1e-6)
+    # the same run folder again: finished, nothing to do
+    again = train(cfg(built, tmp_path / "b", "optim.max_steps=6"))
+    assert again.start_step == 6 and again.losses == {}
+
+
+def test_the_run_folder_says_what_happened(built, tmp_path) -> None:
+    out = tmp_path / "run"
+    train(cfg(built, out, "optim.max_steps=4", "log.save_every=2", "log.keep_last=1"))
+    rows = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
+    assert [r["step"] for r in rows] == [1, 2, 3, 4]
+    for r in rows:
+        assert r["loss"] > 0 and r["ce"] > 0 and r["regression"] >= 0
+        assert r["tokens_per_s"] > 0 and 0 <= r["padding_waste"] < 1
+        assert set(r["tasks"]) <= {"description", "occasion", "edit"}
+    assert rows[0]["lr"] < rows[1]["lr"]  # warming up
+    assert rows[-1]["lr"] == pytest.approx(0.0, abs=1e-12)  # decayed to zero
+    assert [p.name for p in (out / "checkpoints").iterdir()] == ["step-4"]  # keep_last 1
+    assert list((out / "tensorboard").glob("events.out.tfevents.*"))
+    assert load_config(out / "config.yaml") == cfg(built, out, "optim.max_steps=4",
+                                                   "log.save_every=2", "log.keep_last=1")  # fmt: skip
+    info = json.loads((out / "run.json").read_text())
+    assert info["torch"] and info["processes"] == 1
+    assert (out / "final" / "config.json").exists() or any((out / "final").iterdir())
+
+
+def test_sigint_stops_after_the_step_and_the_next_run_continues(built, tmp_path) -> None:
+    out = tmp_path / "sig"
+    args = [
+        sys.executable,
+        "-m",
+        "aipparel.cli",
+        "train",
+        str(Path(__file__).resolve().parents[1] / "configs" / "default_cpu.yaml"),
+        f"data.shards=[{built}]",
+        f"log.out_dir={out}",
+        *TINY,
+        "optim.max_steps=400",
+    ]
+    env = {**os.environ, "PYTHONWARNINGS": "ignore"}
+    proc = subprocess.Popen(
+        args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env
+    )
+    metrics = out / "metrics.jsonl"
+    deadline = time.time() + 120
+    while time.time() < deadline and (
+        not metrics.exists() or len(metrics.read_text().splitlines()) < 3
+    ):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 0, stderr[-2000:]
+    assert "stopped at step" in stdout
+    steps = [int(p.name[5:]) for p in (out / "checkpoints").iterdir()]
+    assert len(steps) == 1 and 3 <= steps[0] < 400
+    done = len(metrics.read_text().splitlines())
+    assert done == steps[0]  # nothing was lost: every step logged is in the checkpoint
+
+
+def test_bad_configs_are_one_line(tmp_path) -> None:
+    cfg_file = tmp_path / "bad.yaml"
+    cfg_file.write_text("optim:\n  lrr: 1\n")
+    r = runner.invoke(app, ["train", str(cfg_file)])
+    assert r.exit_code == 2 and "optim.lrr: unknown key" in r.output
+    good = Path(__file__).resolve().parents[1] / "configs" / "default_cpu.yaml"
+    r = runner.invoke(app, ["train", str(good), f"data.shards=[{tmp_path / 'nope'}]"])
+    assert r.exit_code == 2 and "is not a built dataset" in r.output
+    r = runner.invoke(app, ["train", str(tmp_path / "missing.yaml")])
+    assert r.exit_code == 2 and "no such file" in r.output
+    assert "Traceback" not in r.output
