@@ -7,7 +7,8 @@ supports it, and, under ``accelerate launch``, splits the work over processes
 
 - **Optimisation**: AdamW on the trainable parameters (a frozen encoder's are
   not), warm-up then cosine or linear decay to zero, gradient clipping,
-  ``grad_accum`` micro-batches a step.
+  ``grad_accum`` micro-batches a step; ``optim.bf16`` turns bf16 autocast on
+  only where the device has bf16 arithmetic (:func:`bf16_is_fast`).
 - **Data**: :class:`aipparel.train.data.TrainingData`; micro-batch ``m`` of
   process ``r`` at step ``s`` is the data's batch ``(s * grad_accum + m) *
   world + r``, so every sample is seen once however many processes run.
@@ -46,7 +47,7 @@ import yaml
 from aipparel.train.config import TrainConfig
 from aipparel.train.data import TrainingData
 
-__all__ = ["TrainResult", "build_for", "train"]
+__all__ = ["TrainResult", "bf16_is_fast", "build_for", "train"]
 
 _CHECKPOINTS = "checkpoints"
 
@@ -107,6 +108,21 @@ def build_for(cfg: TrainConfig):
     return AIpparelModel(backbone, tok, config), tok
 
 
+def bf16_is_fast() -> bool:
+    """Whether bf16 autocast pays on this device: a CUDA GPU that supports it, or a
+    CPU with bf16 instructions (AVX512-BF16 or AMX). Without them a CPU emulates
+    bf16 and a training step runs about 20 times slower than in fp32 (measured on
+    an AVX2-only AMD EPYC: 25.0 s against 1.2 s for a batch of 16 x 266 tokens)."""
+    if torch.cuda.is_available():
+        return torch.cuda.is_bf16_supported()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            flags = f.read()
+    except OSError:
+        return False
+    return "avx512_bf16" in flags or "amx_bf16" in flags
+
+
 def _git_commit() -> str | None:
     try:
         return subprocess.run(
@@ -152,11 +168,7 @@ def train(
     from accelerate.utils import set_seed
 
     o, lg = cfg.optim, cfg.log
-    bf16 = o.bf16 and (
-        torch.cuda.is_available()
-        and torch.cuda.is_bf16_supported()
-        or not torch.cuda.is_available()
-    )
+    bf16 = o.bf16 and bf16_is_fast()
     acc = Accelerator(
         mixed_precision="bf16" if bf16 else "no",
         gradient_accumulation_steps=o.grad_accum,
