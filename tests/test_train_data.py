@@ -116,3 +116,25 @@ def test_samples_longer_than_max_length_are_not_drawn(built, tok) -> None:
     tiny = data(built, tok, max_length=20)
     with pytest.raises(ValueError, match="longer than data.max_length 20"):
         tiny.batch(0, 4)
+
+
+def test_frozen_features_are_computed_once_and_cached(built, tok, tmp_path) -> None:
+    calls = []
+
+    def features(pixels):  # a stand-in encoder: one 2 x 3 feature map per picture
+        calls.append(len(pixels))
+        return pixels.mean(dim=(2, 3))[:, None, :].repeat(1, 2, 1)
+
+    def make():
+        return data(built, tok, features=features, cache=tmp_path / "cache", encoder="fake")
+
+    d = make()
+    image_steps = [s for s in range(30) if d.task_of(s) in ("image", "image_text")][:4]
+    first = [d.batch(s, 3) for s in image_steps]
+    assert all(b.pixel_values is None and b.encoder_features.shape == (3, 2, 3) for b in first)
+    computed = sum(calls)
+    assert computed > 0 and len(list((tmp_path / "cache").glob("*.npy"))) > 0
+    again = [make().batch(s, 3) for s in image_steps]  # a second run: all from the cache
+    assert sum(calls) == computed
+    for a, b in zip(first, again, strict=True):
+        assert torch.equal(a.encoder_features, b.encoder_features)

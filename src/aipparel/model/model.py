@@ -167,11 +167,19 @@ class AIpparelModel(nn.Module):
                 for p in part.parameters():
                     p.requires_grad_(False)
 
-    def image_features(self, pixel_values: torch.Tensor) -> torch.Tensor:
+    def image_features(
+        self, pixel_values: torch.Tensor | None, encoder_features: torch.Tensor | None = None
+    ) -> torch.Tensor:
         """(B, N, D) projected image features (LLaVA's tower + projector, or the
-        frozen PyPI encoder + this model's projector)."""
+        frozen PyPI encoder + this model's projector). ``encoder_features``: the
+        frozen encoder's own output (B, N, 1280), computed once and cached by the
+        trainer, in place of the pictures."""
         if self.vision is not None:
-            return self.projector(self.vision(pixel_values).to(self.projector[0].weight.dtype))
+            if encoder_features is None:
+                encoder_features = self.vision(pixel_values)
+            return self.projector(encoder_features.to(self.projector[0].weight.dtype))
+        if encoder_features is not None:
+            raise ValueError("encoder features need the frozen image encoder (image_encoder=...)")
         if not self.is_llava:
             raise ValueError(
                 "this model has no image encoder (use a LLaVA backbone or image_encoder=...)"
@@ -215,12 +223,18 @@ class AIpparelModel(nn.Module):
         return out
 
     def embed(
-        self, ids, params, param_mask, pixel_values=None, image_positions=None
+        self,
+        ids,
+        params,
+        param_mask,
+        pixel_values=None,
+        image_positions=None,
+        encoder_features=None,
     ) -> torch.Tensor:
         emb = self.backbone.get_input_embeddings()(ids)
         emb = emb + self.position_embedding(ids, params, param_mask).to(emb.dtype)
-        if pixel_values is not None:
-            feats = self.image_features(pixel_values).to(emb.dtype)  # (B, N, D)
+        if pixel_values is not None or encoder_features is not None:
+            feats = self.image_features(pixel_values, encoder_features).to(emb.dtype)  # (B, N, D)
             mask = ids == self.image_token_id
             n = int(mask.sum(dim=1).max().item()) if mask.any() else 0
             if n != feats.shape[1] or not torch.all(mask.sum(dim=1) == n):
@@ -256,10 +270,13 @@ class AIpparelModel(nn.Module):
         param_mask,
         regress_mask,
         pixel_values=None,
+        encoder_features=None,
         **_,
     ) -> dict:
         """Teacher-forced loss. Returns ``loss`` and its parts (floats under ``parts``)."""
-        embeds = self.embed(input_ids, params, param_mask, pixel_values)
+        embeds = self.embed(
+            input_ids, params, param_mask, pixel_values, encoder_features=encoder_features
+        )
         position_ids = (attention_mask.long().cumsum(-1) - 1).clamp(min=0)
         out = self._backbone(embeds, attention_mask, position_ids)
         logits = out.logits[:, :-1].float()

@@ -22,6 +22,13 @@ another phrasing may add a few tokens), sorted by token length, and the run of
 ``batch_size`` neighbours starting at a drawn place is taken: rows of similar
 length, little padding. Token lengths are computed once per (row, task).
 
+**Frozen features, once.** Given ``features`` (the frozen image encoder, as a
+function of pictures) and ``cache``, an image task's batch carries the
+encoder's output instead of pictures; each picture's features are computed once
+and kept in ``cache`` as ``<sha256 of encoder name and PNG>.npy`` (written
+under a temporary name and renamed), so an epoch does not run the encoder
+again, nor does a resumed or a second run.
+
 **Resumable.** Batch ``k`` is a pure function of ``(seed, k)``: the task, the
 rows, the phrasings and stitch permutations are drawn from
 ``numpy.random.default_rng([seed, k, ...])``. A run resumed at step ``k`` sees
@@ -30,11 +37,13 @@ exactly the batches an uninterrupted one would, with no data-loader state.
 
 from __future__ import annotations
 
+import hashlib
 import io
 import os
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from PIL import Image
@@ -65,6 +74,7 @@ class Batch:
     examples: list[Example]
     pixel_values: object | None = None  # (B, 3, S, S) in [-1, 1] for image tasks
     samples: tuple = ()  # the (row, edit) samples drawn
+    encoder_features: object | None = None  # (B, N, F) cached frozen-encoder output
 
     @property
     def tokens(self) -> int:
@@ -96,6 +106,9 @@ class TrainingData:
         image_size: int = 224,
         max_length: int = 1024,
         bucket: int = BUCKET,
+        features: Callable | None = None,
+        cache: str | os.PathLike | None = None,
+        encoder: str = "encoder",
     ):
         self.tok = tokenizer
         self.seed = int(seed)
@@ -103,6 +116,9 @@ class TrainingData:
         self.image_size = int(image_size)
         self.max_length = int(max_length)
         self.bucket = max(1, int(bucket))
+        self.features = features
+        self.cache = None if cache is None else Path(cache)
+        self.encoder = encoder
         self.rows: list[GarmentSample] = [
             s for folder in folders for s in read_dataset(folder, split=split)
         ]
@@ -198,6 +214,41 @@ class TrainingData:
             out[i] = a.transpose(2, 0, 1)
         return torch.from_numpy(out)
 
+    def encoded(self, rows: Sequence[int]):
+        """The frozen encoder's features of the rows' front pictures, (B, N, F),
+        from the cache where they are, computed (and kept) where not."""
+        import numpy as np_
+        import torch
+
+        keys = [
+            hashlib.sha256(
+                self.encoder.encode()
+                + b"\0"
+                + str(self.image_size).encode()
+                + b"\0"
+                + self.rows[r].front_png
+            ).hexdigest()[:32]
+            for r in rows
+        ]
+        found: dict[int, np_.ndarray] = {}
+        if self.cache is not None:
+            for i, k in enumerate(keys):
+                path = self.cache / f"{k}.npy"
+                if path.exists():
+                    found[i] = np_.load(path)
+        missing = [i for i in range(len(rows)) if i not in found]
+        if missing:
+            with torch.no_grad():
+                fresh = self.features(self.pixels([rows[i] for i in missing])).float().numpy()
+            for j, i in enumerate(missing):
+                found[i] = fresh[j]
+                if self.cache is not None:
+                    self.cache.mkdir(parents=True, exist_ok=True)
+                    tmp = self.cache / f".{keys[i]}.{os.getpid()}.npy"
+                    np_.save(tmp, fresh[j])
+                    os.replace(tmp, self.cache / f"{keys[i]}.npy")
+        return torch.from_numpy(np_.stack([found[i] for i in range(len(rows))]))
+
     # ------------------------------------------------------------------ batches
 
     def task_of(self, step: int) -> str:
@@ -231,8 +282,14 @@ class TrainingData:
                 self.example(task, s, np.random.default_rng([self.seed, int(step), 2, j]))
             )
         tensors = collate(examples, self.tok.text.pad_token_id)
-        pixels = self.pixels([s.row for s in chosen]) if task in ("image", "image_text") else None
-        return Batch(task, tensors, examples, pixels, tuple(chosen))
+        pixels = feats = None
+        if task in ("image", "image_text"):
+            rows = [s.row for s in chosen]
+            if self.features is not None:
+                feats = self.encoded(rows)
+            else:
+                pixels = self.pixels(rows)
+        return Batch(task, tensors, examples, pixels, tuple(chosen), feats)
 
 
 _TASKS = ("image", "description", "occasion", "image_text", "edit")

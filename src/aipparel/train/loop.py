@@ -136,6 +136,15 @@ def _git_commit() -> str | None:
         return None
 
 
+def _feature_cache(cfg: TrainConfig) -> Path:
+    """Where the frozen encoder's features are kept: ``data.feature_cache``, or a
+    folder beside the first dataset."""
+    if cfg.data.feature_cache:
+        return Path(cfg.data.feature_cache)
+    name = f"{cfg.model.image_encoder}-{cfg.model.image_size}"
+    return Path(cfg.data.shards[0]) / ".features" / name
+
+
 def _checkpoints(out: Path) -> list[tuple[int, Path]]:
     found = []
     for p in (out / _CHECKPOINTS).glob("step-*"):
@@ -203,6 +212,9 @@ def train(
             image_size=cfg.model.image_size,
             max_length=cfg.data.max_length,
             bucket=cfg.data.bucket,
+            features=None if model.vision is None else model.vision,
+            cache=_feature_cache(cfg) if model.vision is not None else None,
+            encoder=str(cfg.model.image_encoder),
         )
     trainable = [p for p in model.parameters() if p.requires_grad]
     optimizer = torch.optim.AdamW(trainable, lr=o.lr, betas=o.betas, weight_decay=o.weight_decay)
@@ -264,8 +276,13 @@ def train(
                 batch = data.batch(index, o.batch_size)
                 tensors = {k: v.to(acc.device) for k, v in batch.tensors.items()}
                 pixels = None if batch.pixel_values is None else batch.pixel_values.to(acc.device)
+                feats = (
+                    None
+                    if batch.encoder_features is None
+                    else batch.encoder_features.to(acc.device)
+                )
                 with acc.accumulate(model):
-                    result = model(**tensors, pixel_values=pixels)
+                    result = model(**tensors, pixel_values=pixels, encoder_features=feats)
                     acc.backward(result["loss"])
                     grad_norm = None
                     if acc.sync_gradients and o.clip is not None:
