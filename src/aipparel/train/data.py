@@ -52,6 +52,7 @@ from aipparel.data.dataset import GarmentSample, read_dataset
 from aipparel.model.prompts import Example, build_example, collate
 from aipparel.pattern.spec import Pattern, from_spec
 from aipparel.tokenizer.commands import PatternTokenizer
+from aipparel.train.config import TASKS
 
 __all__ = ["BUCKET", "Batch", "TrainingData", "padding_waste"]
 
@@ -145,7 +146,7 @@ class TrainingData:
     # ------------------------------------------------------------------ samples
 
     def _pools(self) -> dict[str, list[_Sample]]:
-        pools: dict[str, list[_Sample]] = {t: [] for t in _TASKS}
+        pools: dict[str, list[_Sample]] = {t: [] for t in TASKS}
         for i, r in enumerate(self.rows):
             picture = bool(r.front_png)
             if picture:
@@ -217,7 +218,6 @@ class TrainingData:
     def encoded(self, rows: Sequence[int]):
         """The frozen encoder's features of the rows' front pictures, (B, N, F),
         from the cache where they are, computed (and kept) where not."""
-        import numpy as np_
         import torch
 
         keys = [
@@ -230,12 +230,12 @@ class TrainingData:
             ).hexdigest()[:32]
             for r in rows
         ]
-        found: dict[int, np_.ndarray] = {}
+        found: dict[int, np.ndarray] = {}
         if self.cache is not None:
             for i, k in enumerate(keys):
                 path = self.cache / f"{k}.npy"
                 if path.exists():
-                    found[i] = np_.load(path)
+                    found[i] = np.load(path)
         missing = [i for i in range(len(rows)) if i not in found]
         if missing:
             with torch.no_grad():
@@ -245,9 +245,9 @@ class TrainingData:
                 if self.cache is not None:
                     self.cache.mkdir(parents=True, exist_ok=True)
                     tmp = self.cache / f".{keys[i]}.{os.getpid()}.npy"
-                    np_.save(tmp, fresh[j])
+                    np.save(tmp, fresh[j])
                     os.replace(tmp, self.cache / f"{keys[i]}.npy")
-        return torch.from_numpy(np_.stack([found[i] for i in range(len(rows))]))
+        return torch.from_numpy(np.stack([found[i] for i in range(len(rows))]))
 
     # ------------------------------------------------------------------ batches
 
@@ -290,6 +290,3 @@ class TrainingData:
             else:
                 pixels = self.pixels(rows)
         return Batch(task, tensors, examples, pixels, tuple(chosen), feats)
-
-
-_TASKS = ("image", "description", "occasion", "image_text", "edit")
