@@ -5,13 +5,16 @@ from __future__ import annotations
 
 import json
 import os
+import random
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
+from PIL import Image
 from typer.testing import CliRunner
 
 from aipparel.cli import app
@@ -29,6 +32,7 @@ TINY = [
     "optim.warmup_steps=2",
     "log.log_every=1",
     "log.save_every=100",
+    "log.val_batches=0",
 ]
 
 
@@ -122,3 +126,92 @@ def test_bad_configs_are_one_line(tmp_path) -> None:
     r = runner.invoke(app, ["train", str(tmp_path / "missing.yaml")])
     assert r.exit_code == 2 and "no such file" in r.output
     assert "Traceback" not in r.output
+
+
+def _train_rows(run: Path) -> dict[int, float]:
+    rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
+    return {r["step"]: r["loss"] for r in rows if r["kind"] == "train"}
+
+
+def _cli(built: Path, out: Path, *more: str) -> list[str]:
+    return [
+        sys.executable,
+        "-m",
+        "aipparel.cli",
+        "train",
+        str(Path(__file__).resolve().parents[1] / "configs" / "default_cpu.yaml"),
+        f"data.shards=[{built}]",
+        f"log.out_dir={out}",
+        *TINY,
+        *more,
+    ]
+
+
+def test_a_run_killed_at_a_random_step_resumes_to_the_same_curve(built, tmp_path) -> None:
+    more = ("optim.max_steps=10", "log.save_every=2")
+    whole = train(cfg(built, tmp_path / "whole", *more))
+    kill_at = random.Random().randint(3, 8)  # any step: the curve must not care
+    out = tmp_path / "killed"
+    env = {**os.environ, "PYTHONWARNINGS": "ignore"}
+    proc = subprocess.Popen(_cli(built, out, *more), env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    metrics = out / "metrics.jsonl"
+    deadline = time.time() + 120
+    while time.time() < deadline and proc.poll() is None:
+        if metrics.exists() and len(metrics.read_text().splitlines()) >= kill_at:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=60)
+    assert proc.returncode == -signal.SIGKILL, f"finished before the kill at {kill_at}"
+    done = _train_rows(out)
+    assert max(done) >= kill_at
+    r = subprocess.run(
+        [sys.executable, "-m", "aipparel.cli", "train", "--resume", str(out)],
+        env=env, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "finished at step 10" in r.stdout
+    resumed = _train_rows(out)
+    assert sorted(resumed) == list(range(1, 11)), f"killed at {kill_at}"  # no step twice
+    expected = {k + 1: v for k, v in whole.losses.items()}
+    assert resumed == pytest.approx(expected, rel=1e-5), f"killed at {kill_at}"
+
+
+def test_two_gloo_processes_match_one_process_with_twice_the_batch(built, tmp_path) -> None:
+    """``accelerate launch`` with two CPU processes: each takes one micro-batch of
+    the step's global batch, so the losses are those of one process that
+    accumulates the same two micro-batches."""
+    more = ("optim.max_steps=4",)
+    one = train(cfg(built, tmp_path / "one", *more, "optim.grad_accum=2"))
+    out = tmp_path / "two"
+    launch = Path(sys.executable).parent / "accelerate"
+    env = {**os.environ, "PYTHONWARNINGS": "ignore", "ACCELERATE_USE_CPU": "true",
+           "OMP_NUM_THREADS": "1"}  # fmt: skip
+    args = [str(launch), "launch", "--multi_gpu", "--num_processes", "2", "--num_machines", "1",
+            "--mixed_precision", "no", "--dynamo_backend", "no", "--main_process_port",
+            str(29500 + os.getpid() % 1000), *_cli(built, out, *more)[1:]]  # fmt: skip
+    r = subprocess.run(args, env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert json.loads((out / "run.json").read_text())["processes"] == 2
+    assert r.stdout.count("finished at step 4") == 1  # one report, from the main process
+    two = _train_rows(out)
+    assert two == pytest.approx({k + 1: v for k, v in one.losses.items()}, rel=1e-5)
+    assert (out / "final").is_dir()
+
+
+def test_validation_loss_and_drawn_samples(built, tmp_path) -> None:
+    out = tmp_path / "val"
+    train(cfg(built, out, "optim.max_steps=4", "log.eval_every=2", "data.val_split=train",
+              "log.val_batches=2", "log.num_render=2", "log.render_max_tokens=48"))  # fmt: skip
+    rows = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
+    val = [r for r in rows if r["kind"] == "validation"]
+    assert [r["step"] for r in val] == [2, 4]
+    for r in val:
+        assert r["loss"] > 0 and r["ce"] > 0 and r["regression"] >= 0
+        assert 0 <= r["valid"] <= r["decoded"] <= 1
+    # the same fixed batches: the loss moves only because the model learned
+    assert val[0]["loss"] != val[1]["loss"]
+    with Image.open(out / "samples" / "step-4.png") as sheet:
+        assert sheet.width == 2 * 320 and sheet.height > 2 * 320
+        assert len(np.unique(np.asarray(sheet.convert("L")))) > 10  # drawn, not blank

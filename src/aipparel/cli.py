@@ -8,6 +8,7 @@ cannot be read or an impossible option. Never a traceback.
 from __future__ import annotations
 
 import json
+import os
 import sys
 from enum import StrEnum
 from pathlib import Path
@@ -515,11 +516,16 @@ def data_build(
 
 @app.command("train")
 def train_command(
-    config: Path = typer.Argument(
-        ..., help="training configuration (YAML), e.g. configs/default_cpu.yaml"
+    config: str | None = typer.Argument(
+        None, help="training configuration (YAML), e.g. configs/default_cpu.yaml"
     ),
     overrides: list[str] = typer.Argument(
         None, help="dotted.key=value overrides, e.g. optim.lr=3e-4"
+    ),
+    resume: Path | None = typer.Option(
+        None,
+        "--resume",
+        help="continue the run in this folder (its config.yaml, then the overrides)",
     ),
 ) -> None:
     """Train a model as CONFIG says (resuming from the last checkpoint in its run
@@ -528,8 +534,18 @@ def train_command(
 
     from aipparel.train.config import ConfigError, load_config
 
+    overrides = list(overrides or ())
+    if resume is not None:
+        if config is not None:  # with --resume every positional is an override
+            overrides.insert(0, config)
+        config = str(resume / "config.yaml")
+        if not Path(config).is_file():
+            _fail(f"--resume: {resume} is not a run folder (no config.yaml)")
+        overrides.append(f"log.out_dir={resume}")
+    elif config is None:
+        _fail("give a training configuration (e.g. configs/default_cpu.yaml) or --resume RUN_DIR")
     try:
-        cfg = load_config(config, list(overrides or ()))
+        cfg = load_config(config, overrides)
     except ConfigError as err:
         _fail(str(err))
     if not cfg.data.shards:
@@ -553,6 +569,13 @@ def train_command(
             task = bar.add_task("", total=cfg.optim.max_steps)
 
             def progress(row: dict) -> None:
+                if row["kind"] == "validation":
+                    shown = "" if "valid" not in row else f", {row['valid']:.0%} of samples valid"
+                    bar.console.print(
+                        f"step {row['step']}: validation loss {row['loss']:.4f} "
+                        f"(ce {row['ce']:.4f}, l2 {row['regression']:.4f}){shown}"
+                    )
+                    return
                 bar.update(
                     task,
                     completed=row["step"],
@@ -565,6 +588,8 @@ def train_command(
             result = train(cfg, progress=progress)
     except ValueError as err:
         _fail(f"{config}: {err}")
+    if os.environ.get("RANK", "0") != "0":  # one report for a multi-process run
+        return
     state = "stopped at" if result.interrupted else "finished at"
     typer.echo(
         f"{state} step {result.end_step} of {cfg.optim.max_steps} (started at "

@@ -60,6 +60,14 @@ class AIpparelConfig:
     extra: dict = field(default_factory=dict)
 
 
+def _right_padded(attention_mask: torch.Tensor | None) -> bool:
+    """Whether every row's real tokens come first and its padding (if any) last."""
+    if attention_mask is None:
+        return True
+    m = attention_mask.bool()
+    return bool((m[:, :-1] | ~m[:, 1:]).all())
+
+
 def _mlp(d_in: int, d_hidden: int, d_out: int) -> nn.Sequential:
     mlp = nn.Sequential(nn.Linear(d_in, d_hidden), nn.ReLU(), nn.Linear(d_hidden, d_out))
     nn.init.zeros_(mlp[2].weight)  # zero-initialised last layer: starts as a no-op
@@ -206,20 +214,23 @@ class AIpparelModel(nn.Module):
     def position_embedding(
         self, ids: torch.Tensor, params: torch.Tensor, param_mask: torch.Tensor
     ) -> torch.Tensor:
-        """(B, L, D): the embedding of each command token's values (zero elsewhere)."""
-        params = params.to(self.edge_embed[0].weight.dtype)
-        is_move = ids == self.move_id
-        is_edge = self._is_command(ids)
-        end = torch.where(param_mask[..., 0:1], params[..., 0:2], self.origin.to(params.dtype))
-        end = quantize_torch(end, *EDGE_RANGE)
-        move = torch.cat(
-            [
-                quantize_torch(params[..., 0:3], *EDGE_RANGE),
-                quantize_torch(params[..., 3:7], *QUAT_RANGE),
-            ],
-            dim=-1,
-        )
-        out = self.edge_embed(end) * is_edge[..., None] + self.move_embed(move) * is_move[..., None]
+        """(B, L, D): the embedding of each command token's values (zero elsewhere).
+        The MLPs run on the command positions only (a few in ten of a sequence)."""
+        dtype = self.edge_embed[0].weight.dtype
+        out = torch.zeros((*ids.shape, self.config.hidden_size), dtype=dtype, device=ids.device)
+        edge = self._is_command(ids)
+        if edge.any():
+            p, m = params[edge].to(dtype), param_mask[edge]
+            end = torch.where(m[:, 0:1], p[:, 0:2], self.origin.to(dtype))
+            out[edge] = self.edge_embed(quantize_torch(end, *EDGE_RANGE))
+        move = ids == self.move_id
+        if move.any():
+            p = params[move].to(dtype)
+            q = torch.cat(
+                [quantize_torch(p[:, 0:3], *EDGE_RANGE), quantize_torch(p[:, 3:7], *QUAT_RANGE)],
+                dim=-1,
+            )
+            out[move] = self.move_embed(q)
         return out
 
     def embed(
@@ -277,8 +288,13 @@ class AIpparelModel(nn.Module):
         embeds = self.embed(
             input_ids, params, param_mask, pixel_values, encoder_features=encoder_features
         )
-        position_ids = (attention_mask.long().cumsum(-1) - 1).clamp(min=0)
-        out = self._backbone(embeds, attention_mask, position_ids)
+        if _right_padded(attention_mask):
+            # a causal model's real tokens never see the padding that follows them:
+            # no mask, so attention takes its fused causal path (about 15% of a step)
+            out = self._backbone(embeds, None)
+        else:
+            position_ids = (attention_mask.long().cumsum(-1) - 1).clamp(min=0)
+            out = self._backbone(embeds, attention_mask, position_ids)
         logits = out.logits[:, :-1].float()
         target = labels[:, 1:]
         ce = F.cross_entropy(
@@ -288,19 +304,28 @@ class AIpparelModel(nn.Module):
         nxt_ids, nxt_params, nxt_mask = input_ids[:, 1:], params[:, 1:].float(), regress_mask[:, 1:]
         parts: dict[str, float] = {"ce": float(ce.detach())}
         reg = hidden.new_zeros((), dtype=torch.float32)
-        pred_edge = self.edge_head(hidden).float()
-        pred_move = self.predict_move(hidden)
+        # the heads run only where a supervised command comes next
+        sel = nxt_mask.any(-1)
+        h, sel_ids = hidden[sel], nxt_ids[sel]
+        sel_params, sel_mask = nxt_params[sel], nxt_mask[sel]
+        is_move = sel_ids == self.move_id
+        pred_move = self.predict_move(h[is_move])
+        pred_edge = self.edge_head(h[~is_move]).float()
+        edge_ids, edge_params, edge_mask = (
+            sel_ids[~is_move],
+            sel_params[~is_move],
+            sel_mask[~is_move],
+        )
         for cmd in [V.MOVE, *V.EDGE_CHANNELS]:
-            tid = self.tokenizer.id(cmd)
-            where = (nxt_ids == tid) & nxt_mask.any(-1)
-            if not where.any():
+            if cmd == V.MOVE:
+                pred, target, m = pred_move, sel_params[is_move], sel_mask[is_move]
+            else:
+                where = edge_ids == self.tokenizer.id(cmd)
+                pred, target, m = pred_edge[where], edge_params[where], edge_mask[where]
+            if not len(pred):
                 continue
-            pred = pred_move if cmd == V.MOVE else pred_edge
             width = pred.shape[-1]
-            m = nxt_mask[..., :width][where].float()
-            err = ((pred[where] - nxt_params[..., :width][where]) ** 2 * m).sum(
-                -1
-            )  # squared L2 per token
+            err = ((pred - target[:, :width]) ** 2 * m[:, :width].float()).sum(-1)  # squared L2
             term = err.mean()
             parts[f"l2_{cmd.strip('<>').replace('pattern_cmd_', '')}"] = float(term.detach())
             reg = reg + term

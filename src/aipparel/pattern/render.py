@@ -390,6 +390,11 @@ def _font(size: float) -> ImageFont.ImageFont:
 
 
 def write_png(scene: Scene, path: str | os.PathLike, width: int = 1200) -> Path:
+    return _atomic_write(path, _png_bytes(scene_image(scene, width)))
+
+
+def scene_image(scene: Scene, width: int = 1200) -> Image.Image:
+    """The scene drawn as an RGB image ``width`` pixels wide."""
     ss = 2  # supersampling for anti-aliased edges
     c = _canvas(scene, width)
     img = Image.new("RGB", (c.width * ss, c.height * ss), "white")
@@ -425,9 +430,47 @@ def write_png(scene: Scene, path: str | os.PathLike, width: int = 1200) -> Path:
     for x in bar[:, 0]:
         draw.line([(x, bar[0, 1] - 6 * ss), (x, bar[0, 1] + 6 * ss)], fill="black", width=2 * ss)
     draw.text((tx * ss, ty * ss), text, fill="black", font=_font(14 * ss), anchor="lm")
-    img = img.resize((c.width, c.height), Image.Resampling.LANCZOS)
-    buf = _png_bytes(img)
-    return _atomic_write(path, buf)
+    return img.resize((c.width, c.height), Image.Resampling.LANCZOS)
+
+
+def contact_sheet(
+    rows: list[tuple[str, list]],
+    path: str | os.PathLike | None = None,
+    cell: int = 320,
+    headers: tuple[str, ...] = (),
+) -> Image.Image:
+    """A grid of flat renders: one row per ``(label, patterns)``, one cell per
+    pattern (``None`` or a pattern that cannot be drawn leaves a crossed cell);
+    the label is written above the row, ``headers`` above the columns. Written
+    to ``path`` (PNG) when given."""
+    cols = max((len(p) for _, p in rows), default=1)
+    label_h, head_h = 22, (22 if headers else 0)
+    sheet = Image.new("RGB", (cols * cell, head_h + len(rows) * (cell + label_h)), "white")
+    draw = ImageDraw.Draw(sheet)
+    font = _font(14)
+    for j, h in enumerate(headers[:cols]):
+        draw.text((j * cell + cell / 2, head_h / 2), h, fill="black", font=font, anchor="mm")
+    for i, (label, patterns) in enumerate(rows):
+        top = head_h + i * (cell + label_h)
+        draw.text((6, top + label_h / 2), label[:120], fill="black", font=font, anchor="lm")
+        for j, pattern in enumerate(patterns):
+            x, y = j * cell, top + label_h
+            img = None
+            if pattern is not None and pattern.panels:
+                try:
+                    img = scene_image(build_scene(pattern, "flat"), cell)
+                except Exception:  # noqa: BLE001 - a broken prediction is drawn as a cross
+                    img = None
+            if img is None:
+                draw.line([(x + 20, y + 20), (x + cell - 20, y + cell - 20)], fill="#c33", width=3)
+                draw.line([(x + cell - 20, y + 20), (x + 20, y + cell - 20)], fill="#c33", width=3)
+                continue
+            img.thumbnail((cell - 8, cell - 8), Image.Resampling.LANCZOS)
+            sheet.paste(img, (x + (cell - img.width) // 2, y + (cell - img.height) // 2))
+            draw.rectangle((x, y, x + cell - 1, y + cell - 1), outline="#ccc")
+    if path is not None:
+        _atomic_write(path, _png_bytes(sheet))
+    return sheet
 
 
 def _png_bytes(img: Image.Image) -> bytes:

@@ -145,9 +145,11 @@ class LogConfig(_Section):
     out_dir: str = "runs/default"
     log_every: int = Field(10, ge=1)
     eval_every: int = Field(200, ge=1)
+    val_batches: int = Field(8, ge=0)  # validation batches of optim.batch_size (0: no validation)
     save_every: int = Field(200, ge=1)
     keep_last: int = Field(3, ge=1)
     num_render: int = Field(4, ge=0)  # decoded validation patterns drawn at each validation
+    render_max_tokens: int | None = Field(None, ge=16)  # their token budget (default: max_length)
     tensorboard: bool = True
 
 

@@ -49,7 +49,7 @@ import numpy as np
 from PIL import Image
 
 from aipparel.data.dataset import GarmentSample, read_dataset
-from aipparel.model.prompts import Example, build_example, collate
+from aipparel.model.prompts import Example, build_example, build_prompt, collate
 from aipparel.pattern.spec import Pattern, from_spec
 from aipparel.tokenizer.commands import PatternTokenizer
 from aipparel.train.config import TASKS
@@ -170,8 +170,8 @@ class TrainingData:
             self._patterns[key] = from_spec(spec)
         return self._patterns[key]
 
-    def example(self, task: str, s: _Sample, rng: np.random.Generator | None = None) -> Example:
-        """The tokenized sample (phrasings drawn from ``rng``; the first ones without)."""
+    def _inputs(self, task: str, s: _Sample) -> tuple[dict, Pattern, int]:
+        """(the prompt's inputs, the answer pattern, image placeholders) of a sample."""
         r = self.rows[s.row]
         kw: dict = {}
         answer = self._pattern(s.row)
@@ -184,6 +184,11 @@ class TrainingData:
             kw["source"] = answer
             answer = self._pattern(s.row, s.edit)
         n_img = self.n_image_tokens if task in ("image", "image_text") else 0
+        return kw, answer, n_img
+
+    def example(self, task: str, s: _Sample, rng: np.random.Generator | None = None) -> Example:
+        """The tokenized sample (phrasings drawn from ``rng``; the first ones without)."""
+        kw, answer, n_img = self._inputs(task, s)
         stitch = None if rng is None else int(rng.integers(0, 2**31 - 1))
         return build_example(
             self.tok,
@@ -194,6 +199,22 @@ class TrainingData:
             stitch_seed=stitch,
             **kw,
         )
+
+    def prompt(self, task: str, s: _Sample):
+        """(the prompt to generate from, its pictures or None, the expected pattern)."""
+        kw, answer, n_img = self._inputs(task, s)
+        prompt = build_prompt(self.tok, _PROMPT_TASK.get(task, task), n_image_tokens=n_img, **kw)
+        pixels = self.pixels([s.row]) if n_img else None
+        return prompt, pixels, answer
+
+    def showcase(self, n: int) -> list[tuple[str, _Sample]]:
+        """``n`` fixed samples to draw at each validation, the tasks taken in turn."""
+        picked: list[tuple[str, _Sample]] = []
+        for k in range(n):
+            task = self.tasks[k % len(self.tasks)]
+            pool = self.pools[task]
+            picked.append((task, pool[(k // len(self.tasks)) % len(pool)]))
+        return picked
 
     def length(self, task: str, s: _Sample) -> int:
         """Token length of a sample (with the first phrasings), computed once."""

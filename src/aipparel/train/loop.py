@@ -153,6 +153,113 @@ def _checkpoints(out: Path) -> list[tuple[int, Path]]:
     return sorted(found)
 
 
+def _data(cfg: TrainConfig, model, tok, split: str, quiet: bool) -> TrainingData:
+    """The samples of one split, shaped for ``model``."""
+    vision = getattr(model, "vision", None)
+    with warnings.catch_warnings():
+        if quiet:
+            warnings.simplefilter("ignore")
+        return TrainingData(
+            cfg.data.shards,
+            tok,
+            cfg.data.task_mix,
+            split=split,
+            seed=cfg.optim.seed,
+            n_image_tokens=model.config.n_image_tokens,
+            image_size=cfg.model.image_size,
+            max_length=cfg.data.max_length,
+            bucket=cfg.data.bucket,
+            features=vision,
+            cache=_feature_cache(cfg) if vision is not None else None,
+            encoder=str(cfg.model.image_encoder),
+        )
+
+
+def _inputs(batch, device) -> dict:
+    """The model's keyword arguments for a batch, on ``device``."""
+    kw = {k: v.to(device) for k, v in batch.tensors.items()}
+    kw["pixel_values"] = None if batch.pixel_values is None else batch.pixel_values.to(device)
+    kw["encoder_features"] = (
+        None if batch.encoder_features is None else batch.encoder_features.to(device)
+    )
+    return kw
+
+
+def _truncate_metrics(path: Path, start: int) -> None:
+    """Keep the rows of ``metrics.jsonl`` up to step ``start`` (atomically)."""
+    if not path.exists():
+        return
+    keep = []
+    for line in path.read_text(encoding="utf-8").splitlines():
+        try:
+            if json.loads(line)["step"] <= start:
+                keep.append(line)
+        except (ValueError, KeyError, TypeError):  # a line cut by a kill
+            continue
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text("".join(line + "\n" for line in keep), encoding="utf-8")
+    os.replace(tmp, path)
+
+
+@torch.no_grad()
+def _validation_loss(model, val: TrainingData, cfg: TrainConfig, acc) -> dict:
+    """The mean loss and parts over the first ``log.val_batches`` validation
+    batches (the same batches at every validation), split over the processes."""
+    model.eval()
+    sums = torch.zeros(4, dtype=torch.float64)
+    for k in range(acc.process_index, cfg.log.val_batches, acc.num_processes):
+        parts = model(**_inputs(val.batch(k, cfg.optim.batch_size), acc.device))["parts"]
+        sums += torch.tensor(
+            [parts["loss"], parts["ce"], parts["regression"], 1.0], dtype=torch.float64
+        )
+    if acc.num_processes > 1:
+        sums = acc.reduce(sums.to(acc.device), "sum").cpu()
+    n = max(float(sums[3]), 1.0)
+    return {"loss": float(sums[0]) / n, "ce": float(sums[1]) / n, "regression": float(sums[2]) / n}
+
+
+@torch.no_grad()
+def _draw_samples(model, val: TrainingData, cfg: TrainConfig, step: int, out: Path, writer) -> dict:
+    """Generate (greedy, constrained) the patterns of ``log.num_render`` fixed
+    validation samples, draw each beside its ground truth in
+    ``samples/step-K.png`` and TensorBoard, and return the share that decodes
+    without problems and the share that passes validation."""
+    from aipparel.pattern.render import contact_sheet
+    from aipparel.pattern.validate import is_valid, validate
+
+    picks = val.showcase(cfg.log.num_render)
+    if not picks:
+        return {}
+    model.eval()
+    device = next(model.parameters()).device
+    rows, decoded, valid = [], 0, 0
+    for task, sample in picks:
+        prompt, pixels, truth = val.prompt(task, sample)
+        budget = max(16, cfg.data.max_length - len(prompt.input_ids))
+        if cfg.log.render_max_tokens is not None:
+            budget = min(budget, cfg.log.render_max_tokens)
+        got = model.generate(
+            [prompt],
+            max_new_tokens=budget,
+            seed=0,
+            pixel_values=None if pixels is None else pixels.to(device),
+        )[0]
+        ok = not got.problems
+        good = ok and bool(got.pattern.panels) and is_valid(validate(got.pattern))
+        decoded += ok
+        valid += good
+        state = "valid" if good else ("decoded" if ok else f"{len(got.problems)} problems")
+        rows.append((f"{task} #{sample.row}: {state}", [truth, got.pattern]))
+    sheet = contact_sheet(
+        rows, out / "samples" / f"step-{step}.png", headers=("ground truth", "generated")
+    )
+    if writer is not None:
+        import numpy as np
+
+        writer.add_image("validation/samples", np.asarray(sheet), step, dataformats="HWC")
+    return {"decoded": decoded / len(picks), "valid": valid / len(picks)}
+
+
 def _schedule(cfg: TrainConfig, optimizer):
     from transformers import get_cosine_schedule_with_warmup, get_linear_schedule_with_warmup
 
@@ -174,14 +281,18 @@ def train(
     after that many steps of this call (a checkpoint is written), as an
     interruption would."""
     from accelerate import Accelerator
-    from accelerate.utils import set_seed
+    from accelerate.utils import DistributedDataParallelKwargs, set_seed
 
     o, lg = cfg.optim, cfg.log
     bf16 = o.bf16 and bf16_is_fast()
+    # a batch of one task leaves the other tasks' parts (the image projector on a
+    # text batch) without gradients: DDP must not wait for them
+    ddp = DistributedDataParallelKwargs(find_unused_parameters=True)
     acc = Accelerator(
         mixed_precision="bf16" if bf16 else "no",
         gradient_accumulation_steps=o.grad_accum,
         step_scheduler_with_optimizer=False,
+        kwargs_handlers=[ddp],
     )
     out = Path(lg.out_dir)
     if acc.is_main_process:
@@ -200,22 +311,18 @@ def train(
 
     set_seed(o.seed)
     model, tok = build_for(cfg)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore" if not acc.is_main_process else "default")
-        data = TrainingData(
-            cfg.data.shards,
-            tok,
-            cfg.data.task_mix,
-            split=cfg.data.train_split,
-            seed=o.seed,
-            n_image_tokens=model.config.n_image_tokens,
-            image_size=cfg.model.image_size,
-            max_length=cfg.data.max_length,
-            bucket=cfg.data.bucket,
-            features=None if model.vision is None else model.vision,
-            cache=_feature_cache(cfg) if model.vision is not None else None,
-            encoder=str(cfg.model.image_encoder),
-        )
+    data = _data(cfg, model, tok, cfg.data.train_split, quiet=not acc.is_main_process)
+    val = None
+    if lg.val_batches > 0:
+        try:
+            val = _data(cfg, model, tok, cfg.data.val_split, quiet=True)
+        except ValueError:
+            if acc.is_main_process:
+                warnings.warn(
+                    f"data.val_split {cfg.data.val_split!r}: no samples of the task mix; "
+                    "validation skipped",
+                    stacklevel=2,
+                )
     trainable = [p for p in model.parameters() if p.requires_grad]
     optimizer = torch.optim.AdamW(trainable, lr=o.lr, betas=o.betas, weight_decay=o.weight_decay)
     scheduler = _schedule(cfg, optimizer)
@@ -239,12 +346,28 @@ def train(
         except ValueError:  # not the main thread
             pass
 
-    writer = None
-    if lg.tensorboard and acc.is_main_process:
-        from torch.utils.tensorboard import SummaryWriter
+    writer = metrics = None
+    if acc.is_main_process:
+        # a run killed after its last checkpoint logged steps it will run again
+        _truncate_metrics(out / "metrics.jsonl", start)
+        metrics = open(out / "metrics.jsonl", "a", encoding="utf-8")
+        if lg.tensorboard:
+            from torch.utils.tensorboard import SummaryWriter
 
-        writer = SummaryWriter(str(out / "tensorboard"))
-    metrics = open(out / "metrics.jsonl", "a", encoding="utf-8") if acc.is_main_process else None
+            writer = SummaryWriter(str(out / "tensorboard"), purge_step=start + 1)
+
+    def log(row: dict) -> None:
+        metrics.write(json.dumps(row) + "\n")
+        metrics.flush()
+        if writer is not None:
+            prefix = "validation" if row["kind"] == "validation" else "train"
+            for k, v in row.items():
+                if (
+                    k not in ("step", "kind", "elapsed_s", "tokens")
+                    and isinstance(v, float)
+                    and math.isfinite(v)
+                ):
+                    writer.add_scalar(f"{prefix}/{k}", v, row["step"])
 
     def save(step: int) -> None:
         acc.wait_for_everyone()
@@ -262,6 +385,15 @@ def train(
                 shutil.rmtree(old, ignore_errors=True)
         acc.wait_for_everyone()
 
+    def validate(step: int) -> None:
+        row = _validation_loss(model, val, cfg, acc)
+        if acc.is_main_process:
+            row.update(_draw_samples(acc.unwrap_model(model), val, cfg, step, out, writer))
+            log({"step": step, "kind": "validation", **row})
+            if progress:
+                progress({"step": step, "kind": "validation", **row})
+        acc.wait_for_everyone()
+
     losses: dict[int, float] = {}
     step = start
     interrupted = False
@@ -270,57 +402,56 @@ def train(
     try:
         while step < o.max_steps:
             model.train()
-            step_loss, parts_sum, tasks, padded, real = 0.0, {}, [], 0, 0
+            sums = torch.zeros(5, dtype=torch.float64)  # loss, ce, regression, tokens, padded
+            tasks = []
+            grad_norm = None
             for micro in range(o.grad_accum):
+                # the step's global batch is grad_accum x world micro-batches
                 index = (step * o.grad_accum + micro) * world + rank
                 batch = data.batch(index, o.batch_size)
-                tensors = {k: v.to(acc.device) for k, v in batch.tensors.items()}
-                pixels = None if batch.pixel_values is None else batch.pixel_values.to(acc.device)
-                feats = (
-                    None
-                    if batch.encoder_features is None
-                    else batch.encoder_features.to(acc.device)
-                )
                 with acc.accumulate(model):
-                    result = model(**tensors, pixel_values=pixels, encoder_features=feats)
+                    result = model(**_inputs(batch, acc.device))
                     acc.backward(result["loss"])
-                    grad_norm = None
                     if acc.sync_gradients and o.clip is not None:
                         grad_norm = acc.clip_grad_norm_(trainable, o.clip)
                     optimizer.step()
                     optimizer.zero_grad()
-                step_loss += float(result["loss"].detach()) / o.grad_accum
-                for k, v in result["parts"].items():
-                    parts_sum[k] = parts_sum.get(k, 0.0) + v / o.grad_accum
+                parts = result["parts"]
+                sums += torch.tensor(
+                    [parts["loss"], parts["ce"], parts["regression"], batch.tokens, batch.padded],
+                    dtype=torch.float64,
+                )
                 tasks.append(batch.task)
-                padded += batch.padded
-                real += batch.tokens
             scheduler.step()
-            tokens += real
+            if world > 1:  # every process's micro-batches: the global batch's figures
+                sums = acc.reduce(sums.to(acc.device), "sum").cpu()
+            n_micro = o.grad_accum * world
+            step_loss = float(sums[0]) / n_micro
+            tokens += float(sums[3])
             losses[step] = step_loss
             step += 1
             if acc.is_main_process and (step % lg.log_every == 0 or step == o.max_steps):
                 elapsed = max(time.perf_counter() - t0, 1e-9)
                 row = {
                     "step": step,
+                    "kind": "train",
                     "loss": step_loss,
-                    "ce": parts_sum.get("ce"),
-                    "regression": parts_sum.get("regression"),
+                    "ce": float(sums[1]) / n_micro,
+                    "regression": float(sums[2]) / n_micro,
                     "lr": float(scheduler.get_last_lr()[0]),
                     "grad_norm": None if grad_norm is None else float(grad_norm),
-                    "tokens_per_s": tokens * world / elapsed,
+                    "tokens_per_s": tokens / elapsed,
+                    "elapsed_s": elapsed,
+                    "tokens": tokens,
                     "tasks": tasks,
-                    "padding_waste": 1.0 - real / padded if padded else 0.0,
+                    "padding_waste": 1.0 - float(sums[3] / sums[4]) if sums[4] else 0.0,
                 }
-                metrics.write(json.dumps(row) + "\n")
-                metrics.flush()
-                if writer is not None:
-                    for k in ("loss", "ce", "regression", "lr", "grad_norm", "tokens_per_s"):
-                        if row[k] is not None and math.isfinite(row[k]):
-                            writer.add_scalar(f"train/{k}", row[k], step)
+                log(row)
                 if progress:
                     progress(row)
             done_here = stop_after is not None and step - start >= stop_after
+            if val is not None and (step % lg.eval_every == 0 or step == o.max_steps):
+                validate(step)
             if stop["now"] or done_here or step % lg.save_every == 0 or step == o.max_steps:
                 save(step)
             if stop["now"] or done_here:
