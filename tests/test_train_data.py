@@ -138,3 +138,43 @@ def test_frozen_features_are_computed_once_and_cached(built, tok, tmp_path) -> N
     assert sum(calls) == computed
     for a, b in zip(first, again, strict=True):
         assert torch.equal(a.encoder_features, b.encoder_features)
+
+
+def test_sentence_encoder_states_are_computed_once_and_cached(built, tmp_path) -> None:
+    from aipparel.model import add_text_token
+    from aipparel.model.text_encoder import FrozenMiniLM
+
+    text = build_text_tokenizer()
+    add_image_token(text)
+    add_text_token(text)
+    ttok = PatternTokenizer(text)
+    encoder = FrozenMiniLM(max_tokens=32)
+    calls = []
+    real = encoder.forward
+
+    def counted(texts):
+        calls.append(len(texts))
+        return real(texts)
+
+    encoder.forward = counted
+
+    def make():
+        return data(built, ttok, text_encoder=encoder, text_cache=tmp_path / "text")
+
+    d = make()
+    steps = [s for s in range(40) if d.task_of(s) in ("description", "occasion", "edit")][:4]
+    first = [d.batch(s, 3) for s in steps]
+    text_id = text.convert_tokens_to_ids("<text>")
+    for b in first:
+        ids = b.tensors["input_ids"]
+        # as many placeholders in each row as the encoder gives states for its text
+        assert torch.equal((ids == text_id).sum(dim=1), b.text_mask.sum(dim=1))
+        assert b.text_features.shape[-1] == 384 and b.text_features.shape[1] <= 32
+    assert sum(calls) > 0 and list((tmp_path / "text").glob("*.npy"))
+    computed = sum(calls)
+    again = [make().batch(s, 3) for s in steps]
+    assert sum(calls) == computed  # all from the cache
+    for a, b in zip(first, again, strict=True):
+        assert torch.equal(a.text_features, b.text_features)
+    image = next(s for s in range(40) if d.task_of(s) == "image")
+    assert d.batch(image, 3).text_features is None  # a picture alone has no text

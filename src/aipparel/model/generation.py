@@ -78,7 +78,16 @@ def _channel_mask(model, token: torch.Tensor) -> torch.Tensor:
 
 
 def generate(
-    model, prompts, max_new_tokens, temperature, top_p, constrained, seed, pixel_values, use_cache
+    model,
+    prompts,
+    max_new_tokens,
+    temperature,
+    top_p,
+    constrained,
+    seed,
+    pixel_values,
+    use_cache,
+    texts=None,
 ):
     device = next(model.parameters()).device
     tok = model.tokenizer
@@ -103,7 +112,16 @@ def generate(
     grammar = _grammar(model) if constrained else None
     states = [grammar.start(in_prompt=True) for _ in range(b)] if grammar else None
 
-    embeds = model.embed(ids, params, pmask, pixel_values)
+    text_features = text_mask = None
+    if getattr(model, "text_tower", None) is not None and any(
+        p.text_positions is not None for p in prompts
+    ):
+        if texts is None or len(texts) != b:
+            raise ValueError("prompts with <text> placeholders need their texts (texts=[...])")
+        text_features, text_mask = model.text_tower(list(texts))
+    embeds = model.embed(
+        ids, params, pmask, pixel_values, text_features=text_features, text_mask=text_mask
+    )
     positions = (attn.cumsum(-1) - 1).clamp(min=0)
     out = model._backbone(embeds, attn, positions, use_cache=use_cache)
     cache = out.cache if use_cache else None

@@ -56,6 +56,9 @@ class AIpparelConfig:
     image_encoder: str | None = None  # "efficientnet-lite0" for a backbone without vision
     image_size: int = 256
     image_pool: int = 2
+    text_encoder: str | None = None  # "all-minilm-l6-v2": a frozen sentence encoder reads the text
+    text_token: str | None = None
+    text_max_tokens: int = 64
     stitch_seed: int = 0
     extra: dict = field(default_factory=dict)
 
@@ -159,8 +162,46 @@ class AIpparelModel(nn.Module):
             self.config.n_image_tokens = image_token_count(
                 self.config.image_size, self.config.image_pool
             )
+        self.text_tower = None
+        self.text_projector = None
+        self.text_token_id = None
+        if self.config.text_encoder is not None:
+            from aipparel.model.text_encoder import (
+                NAME,
+                TEXT_TOKEN,
+                FrozenMiniLM,
+                text_projector,
+            )
+
+            if self.config.text_encoder != NAME:
+                raise ValueError(f"unknown text encoder {self.config.text_encoder!r} ({NAME})")
+            self.config.text_token = self.config.text_token or TEXT_TOKEN
+            self.text_token_id = tokenizer.text.convert_tokens_to_ids(self.config.text_token)
+            self.text_tower = FrozenMiniLM(self.config.text_max_tokens)
+            self.text_projector = text_projector(d)
         if self.config.freeze_vision:
             self.freeze_vision()
+
+    # the frozen towers come with their packages: checkpoints leave them out
+    _TOWERS = ("vision.", "text_tower.")
+
+    def state_dict(self, *args, **kwargs):
+        state = super().state_dict(*args, **kwargs)
+        prefix = kwargs.get("prefix", "")
+        for k in [k for k in state if k[len(prefix) :].startswith(self._TOWERS)]:
+            del state[k]
+        return state
+
+    def load_state_dict(self, state_dict, strict: bool = True, assign: bool = False):
+        full = dict(state_dict)
+        for k, v in super().state_dict().items():
+            if k.startswith(self._TOWERS):
+                full.setdefault(k, v)
+        return super().load_state_dict(full, strict=strict, assign=assign)
+
+    def text_token_count(self, text: str) -> int:
+        """The ``<text>`` placeholders a prompt needs for ``text`` (0 without a text encoder)."""
+        return 0 if self.text_tower is None else self.text_tower.count(text)
 
     # ------------------------------------------------------------------ parts
     @property
@@ -241,6 +282,8 @@ class AIpparelModel(nn.Module):
         pixel_values=None,
         image_positions=None,
         encoder_features=None,
+        text_features=None,
+        text_mask=None,
     ) -> torch.Tensor:
         emb = self.backbone.get_input_embeddings()(ids)
         emb = emb + self.position_embedding(ids, params, param_mask).to(emb.dtype)
@@ -253,6 +296,19 @@ class AIpparelModel(nn.Module):
                     f"{n} image placeholders per sample but the image gives {feats.shape[1]} features"
                 )
             emb = emb.masked_scatter(mask[..., None], feats.reshape(-1, feats.shape[-1]))
+        if text_features is not None:
+            if self.text_projector is None:
+                raise ValueError("text features need the sentence encoder (text_encoder=...)")
+            mask = ids == self.text_token_id
+            if not torch.equal(mask.sum(dim=1), text_mask.sum(dim=1).to(mask.device)):
+                raise ValueError(
+                    f"{mask.sum(dim=1).tolist()} text placeholders per sample but the "
+                    f"sentence encoder gives {text_mask.sum(dim=1).tolist()} states"
+                )
+            feats = self.text_projector(text_features.to(self.text_projector[0].weight.dtype))
+            emb = emb.masked_scatter(mask[..., None], feats[text_mask].to(emb.dtype))
+        elif self.text_token_id is not None and bool((ids == self.text_token_id).any()):
+            raise ValueError("the prompt has <text> placeholders but no text features were given")
         return emb
 
     def _backbone(self, embeds, attention_mask, position_ids=None, cache=None, use_cache=False):
@@ -282,11 +338,21 @@ class AIpparelModel(nn.Module):
         regress_mask,
         pixel_values=None,
         encoder_features=None,
+        text_features=None,
+        text_mask=None,
         **_,
     ) -> dict:
-        """Teacher-forced loss. Returns ``loss`` and its parts (floats under ``parts``)."""
+        """Teacher-forced loss. Returns ``loss`` and its parts (floats under ``parts``).
+        ``text_features`` / ``text_mask``: the sentence encoder's states of each
+        row's text (B, T, 384) and which are real (B, T)."""
         embeds = self.embed(
-            input_ids, params, param_mask, pixel_values, encoder_features=encoder_features
+            input_ids,
+            params,
+            param_mask,
+            pixel_values,
+            encoder_features=encoder_features,
+            text_features=text_features,
+            text_mask=text_mask,
         )
         if _right_padded(attention_mask):
             # a causal model's real tokens never see the padding that follows them:
@@ -346,10 +412,12 @@ class AIpparelModel(nn.Module):
         seed: int | None = None,
         pixel_values=None,
         use_cache: bool = True,
+        texts: list[str] | None = None,
     ) -> list:
         """Patterns for a batch of prompts (``prompts.Example`` values built by
         ``build_prompt``). Greedy when ``temperature`` is 0, else temperature / top-p
-        sampling. Left padding; results equal batch-1 ones."""
+        sampling. Left padding; results equal batch-1 ones. ``texts``: each
+        prompt's text for the sentence encoder (models with one)."""
         from aipparel.model.generation import generate
 
         return generate(
@@ -362,6 +430,7 @@ class AIpparelModel(nn.Module):
             seed,
             pixel_values,
             use_cache,
+            texts,
         )
 
     # ------------------------------------------------------------------ save / load
@@ -369,7 +438,8 @@ class AIpparelModel(nn.Module):
         """The modules this class adds to the backbone and saves itself (the frozen
         PyPI encoder is not among them: it comes with its package)."""
         parts = ("edge_head", "move_head", "edge_embed", "move_embed")
-        return parts + (("projector",) if self.projector is not None else ())
+        parts += ("projector",) if self.projector is not None else ()
+        return parts + (("text_projector",) if self.text_projector is not None else ())
 
     def heads_state(self) -> dict[str, torch.Tensor]:
         out = {}
@@ -430,8 +500,10 @@ def small_llama(
     heads: int = 4,
     max_positions: int = 2048,
     seed: int = 0,
+    intermediate: int | None = None,
 ):
-    """A Llama built from a config (no download), sized for these CPUs."""
+    """A Llama built from a config (no download), sized for these CPUs; the MLP
+    width defaults to Llama's 8/3 of ``hidden`` (rounded down to a multiple of 8)."""
     from transformers import LlamaConfig, LlamaForCausalLM
 
     torch.manual_seed(seed)
@@ -439,7 +511,7 @@ def small_llama(
     config = LlamaConfig(
         vocab_size=len(text),
         hidden_size=hidden,
-        intermediate_size=hidden * 4 * 2 // 3 // 8 * 8 or 8,
+        intermediate_size=intermediate or hidden * 4 * 2 // 3 // 8 * 8 or 8,
         num_hidden_layers=layers,
         num_attention_heads=heads,
         num_key_value_heads=heads,

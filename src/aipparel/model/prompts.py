@@ -43,6 +43,14 @@ from aipparel.tokenizer.commands import EncodedPattern, PatternTokenizer
 
 TASKS = ("text", "occasion", "image", "image_text", "edit")
 IMAGE_TOKEN = "<image>"
+TEXT_TOKEN = "<text>"  # a sentence encoder's token state goes here (text_tokens > 0)
+#: the text field that a sentence encoder reads in place of the decoder, per task
+TEXT_FIELD = {
+    "text": "description",
+    "image_text": "description",
+    "occasion": "occasion",
+    "edit": "instruction",
+}
 IGNORE = -100  # the label of an unsupervised position
 
 SYSTEM = "you make sewing patterns."
@@ -123,24 +131,30 @@ def answers_for(task: str) -> tuple[str, ...]:
     return EDIT_ANSWERS if task == "edit" else ANSWERS
 
 
-def add_image_token(text_tokenizer) -> int:
-    """Add ``<image>`` as a special token (idempotent); its id.
+def add_image_token(text_tokenizer, token: str = IMAGE_TOKEN) -> int:
+    """Add ``<image>`` (or ``token``) as a special token (idempotent); its id.
 
     Call it before building the model: the embedding table must cover it."""
-    if IMAGE_TOKEN not in text_tokenizer.get_vocab():
+    if token not in text_tokenizer.get_vocab():
         text_tokenizer.add_special_tokens(
-            {"additional_special_tokens": [IMAGE_TOKEN]}, replace_extra_special_tokens=False
+            {"additional_special_tokens": [token]}, replace_extra_special_tokens=False
         )
-    return int(text_tokenizer.convert_tokens_to_ids(IMAGE_TOKEN))
+    return int(text_tokenizer.convert_tokens_to_ids(token))
 
 
-def _image_id(text_tokenizer) -> int:
-    i = text_tokenizer.convert_tokens_to_ids(IMAGE_TOKEN)
+def add_text_token(text_tokenizer) -> int:
+    """Add ``<text>``, the sentence encoder's placeholder (idempotent); its id."""
+    return add_image_token(text_tokenizer, TEXT_TOKEN)
+
+
+def _image_id(text_tokenizer, token: str = IMAGE_TOKEN) -> int:
+    i = text_tokenizer.convert_tokens_to_ids(token)
     unk = text_tokenizer.unk_token_id
-    if i is None or (i == unk and text_tokenizer.unk_token != IMAGE_TOKEN):
+    if i is None or (i == unk and text_tokenizer.unk_token != token):
+        add = "add_image_token" if token == IMAGE_TOKEN else "add_text_token"
         raise ValueError(
-            f"{IMAGE_TOKEN!r} is not in the text tokenizer: call add_image_token(tok.text) "
-            "before building image examples (and before sizing the model's embeddings)"
+            f"{token!r} is not in the text tokenizer: call {add}(tok.text) "
+            "before building such examples (and before sizing the model's embeddings)"
         )
     return int(i)
 
@@ -161,6 +175,7 @@ class Example:
     source_span: tuple[int, int] | None = None  # [start, end) of an edit's source pattern
     question_index: int = 0  # which phrasing of QUESTIONS[task]
     answer_index: int | None = None  # which phrasing of answers_for(task); None for a prompt
+    text_positions: np.ndarray | None = None  # indices of the <text> placeholders (or None)
 
     def __len__(self) -> int:
         return len(self.input_ids)
@@ -266,10 +281,15 @@ def _choose(rng: np.random.Generator | None, n: int) -> int:
     return 0 if rng is None else int(rng.integers(n))
 
 
-def _prompt(tok, task, description, occasion, instruction, source, n_image_tokens, rng, seed):
+def _prompt(
+    tok, task, description, occasion, instruction, source, n_image_tokens, rng, seed, text_tokens=0
+):
     fields = {"description": description, "occasion": occasion, "instruction": instruction}
     _check_inputs(task, fields, source, n_image_tokens)
-    fields = {k: v.strip() if isinstance(v, str) else v for k, v in fields.items()}
+    fields = {k: v.replace("\x00", "").strip() if isinstance(v, str) else v for k, v in fields.items()}
+    encoded_field = TEXT_FIELD.get(task) if text_tokens else None
+    if encoded_field is not None:  # the sentence encoder reads it: placeholders here
+        fields[encoded_field] = "\x00"
     q = _choose(rng, len(QUESTIONS[task]))
     seq = _Sequence(tok)
     bos = tok.text.bos_token_id
@@ -277,11 +297,17 @@ def _prompt(tok, task, description, occasion, instruction, source, n_image_token
         seq.tokens([bos])
     seq.text(SYSTEM + USER + " ")
     image_positions = np.zeros(0, dtype=np.int64)
+    text_positions = None
     source_span = None
     pieces = _SPLICE.split(QUESTIONS[task][q])  # text, marker, text, marker, ...
     for k, piece in enumerate(pieces):
         if k % 2 == 0:
-            seq.text(piece.format(**fields))
+            before, *after = piece.format(**fields).split("\x00")
+            seq.text(before)
+            for rest in after:
+                a, b = seq.splice([_image_id(tok.text, TEXT_TOKEN)] * int(text_tokens))
+                text_positions = np.arange(a, b, dtype=np.int64)
+                seq.text(rest)
         elif piece == "image":
             a, b = seq.splice([_image_id(tok.text)] * n_image_tokens)
             image_positions = np.arange(a, b, dtype=np.int64)
@@ -289,10 +315,11 @@ def _prompt(tok, task, description, occasion, instruction, source, n_image_token
             source_span = seq.pattern(_encoded(tok, source, seed, "source"), regress=False)
     seq.text(ASSISTANT)
     seq.flush()
-    return seq, q, image_positions, source_span
+    return seq, q, (image_positions, text_positions), source_span
 
 
-def _example(seq: _Sequence, task, q, a, image_positions, source_span, answer_start, answer_span):
+def _example(seq: _Sequence, task, q, a, positions, source_span, answer_start, answer_span):
+    image_positions, text_positions = positions
     ids, params, mask, regress = seq.arrays()
     labels = np.full(len(ids), IGNORE, dtype=np.int64)
     labels[answer_start:] = ids[answer_start:]
@@ -309,6 +336,7 @@ def _example(seq: _Sequence, task, q, a, image_positions, source_span, answer_st
         source_span=source_span,
         question_index=q,
         answer_index=a,
+        text_positions=text_positions,
     )
 
 
@@ -323,12 +351,16 @@ def build_prompt(
     n_image_tokens: int = 0,
     rng: np.random.Generator | None = None,
     stitch_seed: int | None = None,
+    text_tokens: int = 0,
 ) -> Example:
     """The prompt of a task, up to and including ``assistant:`` (what generation
     continues); labels all IGNORE, regress_mask all False. Inputs a task does not
-    use are ignored; a missing one raises ValueError."""
+    use are ignored; a missing one raises ValueError. With ``text_tokens`` > 0
+    the task's text (:data:`TEXT_FIELD`) is not spelled out but left to a
+    sentence encoder: that many ``<text>`` placeholders stand in its place."""
     seq, q, images, source_span = _prompt(
-        tok, task, description, occasion, instruction, source, n_image_tokens, rng, stitch_seed
+        tok, task, description, occasion, instruction, source, n_image_tokens, rng, stitch_seed,
+        text_tokens,
     )
     return _example(seq, task, q, None, images, source_span, seq.length, None)
 
@@ -345,6 +377,7 @@ def build_example(
     n_image_tokens: int = 0,
     rng: np.random.Generator | None = None,
     stitch_seed: int | None = None,
+    text_tokens: int = 0,
 ) -> Example:
     """A training example: the prompt, then an answer phrasing, ``answer``'s pattern
     tokens and the eos, which alone are supervised. ``stitch_seed`` picks the
@@ -354,7 +387,8 @@ def build_example(
     if eos is None:
         raise ValueError("the text tokenizer has no eos token: the answer cannot end")
     seq, q, images, source_span = _prompt(
-        tok, task, description, occasion, instruction, source, n_image_tokens, rng, stitch_seed
+        tok, task, description, occasion, instruction, source, n_image_tokens, rng, stitch_seed,
+        text_tokens,
     )
     enc = _encoded(tok, answer, stitch_seed, "answer")
     answer_start = seq.length

@@ -112,10 +112,10 @@ class SmallModel(_Section):
 class ModelConfig(_Section):
     backbone: str = "small_llama"  # or the path of a local HF causal-LM / LLaVA folder
     small: SmallModel = Field(default_factory=SmallModel)
-    text_encoder: str | None = None  # e.g. the installed all-MiniLM-L6-v2 package
+    text_encoder: Literal["all-minilm-l6-v2"] | None = None  # frozen sentence encoder (PyPI)
+    text_max_tokens: int = Field(64, ge=4, le=512)
     image_encoder: str | None = "efficientnet-lite0"
     freeze_image_tower: bool = True
-    freeze_text_encoder: bool = True
     image_size: int = Field(224, ge=32, le=1024)
 
 

@@ -49,6 +49,7 @@ import numpy as np
 from PIL import Image
 
 from aipparel.data.dataset import GarmentSample, read_dataset
+from aipparel.model.prompts import TEXT_FIELD as _FIELD_OF_PROMPT
 from aipparel.model.prompts import Example, build_example, build_prompt, collate
 from aipparel.pattern.spec import Pattern, from_spec
 from aipparel.tokenizer.commands import PatternTokenizer
@@ -58,6 +59,8 @@ __all__ = ["BUCKET", "Batch", "TrainingData", "padding_waste"]
 
 BUCKET = 8  # candidates per batch slot drawn to find rows of similar length (8: 8.9% padding on 60 batches of 16, 4: 13.8%, 1: 43.4%)
 _PROMPT_TASK = {"description": "text"}  # our task names -> the prompt's
+#: the text a sentence encoder reads, per task of ours
+TEXT_FIELD = {t: _FIELD_OF_PROMPT[_PROMPT_TASK.get(t, t)] for t in TASKS if _PROMPT_TASK.get(t, t) in _FIELD_OF_PROMPT}
 
 
 @dataclass(frozen=True)
@@ -76,6 +79,8 @@ class Batch:
     pixel_values: object | None = None  # (B, 3, S, S) in [-1, 1] for image tasks
     samples: tuple = ()  # the (row, edit) samples drawn
     encoder_features: object | None = None  # (B, N, F) cached frozen-encoder output
+    text_features: object | None = None  # (B, T, 384) sentence-encoder states (zero-padded)
+    text_mask: object | None = None  # (B, T) which of them are real
 
     @property
     def tokens(self) -> int:
@@ -110,6 +115,8 @@ class TrainingData:
         features: Callable | None = None,
         cache: str | os.PathLike | None = None,
         encoder: str = "encoder",
+        text_encoder=None,
+        text_cache: str | os.PathLike | None = None,
     ):
         self.tok = tokenizer
         self.seed = int(seed)
@@ -120,6 +127,9 @@ class TrainingData:
         self.features = features
         self.cache = None if cache is None else Path(cache)
         self.encoder = encoder
+        self.text_encoder = text_encoder
+        self.text_cache = None if text_cache is None else Path(text_cache)
+        self._text_counts: dict[str, int] = {}
         self.rows: list[GarmentSample] = [
             s for folder in folders for s in read_dataset(folder, split=split)
         ]
@@ -170,6 +180,24 @@ class TrainingData:
             self._patterns[key] = from_spec(spec)
         return self._patterns[key]
 
+    def text_of(self, task: str, s: _Sample) -> str | None:
+        """The text a sentence encoder reads for this sample (None: none, or no encoder)."""
+        if self.text_encoder is None or task not in TEXT_FIELD:
+            return None
+        r = self.rows[s.row]
+        return {
+            "description": r.description,
+            "occasion": r.occasion,
+            "instruction": r.edits[s.edit]["forward"] if s.edit >= 0 else None,
+        }[TEXT_FIELD[task]]
+
+    def _text_tokens(self, text: str | None) -> int:
+        if text is None:
+            return 0
+        if text not in self._text_counts:
+            self._text_counts[text] = self.text_encoder.count(text)
+        return self._text_counts[text]
+
     def _inputs(self, task: str, s: _Sample) -> tuple[dict, Pattern, int]:
         """(the prompt's inputs, the answer pattern, image placeholders) of a sample."""
         r = self.rows[s.row]
@@ -184,6 +212,7 @@ class TrainingData:
             kw["source"] = answer
             answer = self._pattern(s.row, s.edit)
         n_img = self.n_image_tokens if task in ("image", "image_text") else 0
+        kw["text_tokens"] = self._text_tokens(self.text_of(task, s))
         return kw, answer, n_img
 
     def example(self, task: str, s: _Sample, rng: np.random.Generator | None = None) -> Example:
@@ -201,11 +230,12 @@ class TrainingData:
         )
 
     def prompt(self, task: str, s: _Sample):
-        """(the prompt to generate from, its pictures or None, the expected pattern)."""
+        """(the prompt to generate from, its pictures or None, the expected pattern,
+        the sentence encoder's text or None)."""
         kw, answer, n_img = self._inputs(task, s)
         prompt = build_prompt(self.tok, _PROMPT_TASK.get(task, task), n_image_tokens=n_img, **kw)
         pixels = self.pixels([s.row]) if n_img else None
-        return prompt, pixels, answer
+        return prompt, pixels, answer, self.text_of(task, s)
 
     def showcase(self, n: int) -> list[tuple[str, _Sample]]:
         """``n`` fixed samples to draw at each validation, the tasks taken in turn."""
@@ -270,6 +300,39 @@ class TrainingData:
                     os.replace(tmp, self.cache / f"{keys[i]}.npy")
         return torch.from_numpy(np.stack([found[i] for i in range(len(rows))]))
 
+    def encoded_texts(self, texts: Sequence[str]):
+        """The sentence encoder's states of ``texts``: (B, T, 384) zero-padded and the
+        (B, T) mask of real ones; each text's states kept in ``text_cache`` (float16,
+        ``<sha256 of encoder and text>.npy``) and computed once."""
+        import torch
+
+        tag = f"{type(self.text_encoder).__name__}-{self.text_encoder.max_tokens}".encode()
+        keys = [hashlib.sha256(tag + b"\0" + t.encode("utf-8")).hexdigest()[:32] for t in texts]
+        found: dict[int, np.ndarray] = {}
+        if self.text_cache is not None:
+            for i, k in enumerate(keys):
+                path = self.text_cache / f"{k}.npy"
+                if path.exists():
+                    found[i] = np.load(path).astype(np.float32)
+        missing = [i for i in range(len(texts)) if i not in found]
+        if missing:
+            states, mask = self.text_encoder([texts[i] for i in missing])
+            for j, i in enumerate(missing):
+                found[i] = states[j][mask[j]].numpy()
+                if self.text_cache is not None:
+                    self.text_cache.mkdir(parents=True, exist_ok=True)
+                    tmp = self.text_cache / f".{keys[i]}.{os.getpid()}.npy"
+                    np.save(tmp, found[i].astype(np.float16))
+                    os.replace(tmp, self.text_cache / f"{keys[i]}.npy")
+                    found[i] = found[i].astype(np.float16).astype(np.float32)  # as cached
+        width = max(len(a) for a in found.values())
+        feats = np.zeros((len(texts), width, found[0].shape[-1]), dtype=np.float32)
+        mask = np.zeros((len(texts), width), dtype=bool)
+        for i in range(len(texts)):
+            feats[i, : len(found[i])] = found[i]
+            mask[i, : len(found[i])] = True
+        return torch.from_numpy(feats), torch.from_numpy(mask)
+
     # ------------------------------------------------------------------ batches
 
     def task_of(self, step: int) -> str:
@@ -310,4 +373,7 @@ class TrainingData:
                 feats = self.encoded(rows)
             else:
                 pixels = self.pixels(rows)
-        return Batch(task, tensors, examples, pixels, tuple(chosen), feats)
+        text_feats = text_mask = None
+        if self.text_encoder is not None and task in TEXT_FIELD:
+            text_feats, text_mask = self.encoded_texts([self.text_of(task, s) for s in chosen])
+        return Batch(task, tensors, examples, pixels, tuple(chosen), feats, text_feats, text_mask)

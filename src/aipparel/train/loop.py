@@ -66,7 +66,7 @@ class TrainResult:
 def build_for(cfg: TrainConfig):
     """(model, pattern tokenizer) for a configuration (the small Llama, or a local
     Hugging Face causal-LM folder)."""
-    from aipparel.model import AIpparelConfig, AIpparelModel, add_image_token
+    from aipparel.model import AIpparelConfig, AIpparelModel, add_image_token, add_text_token
     from aipparel.model.model import small_llama
     from aipparel.model.prompts import IMAGE_TOKEN
     from aipparel.tokenizer import PatternTokenizer, build_text_tokenizer
@@ -77,12 +77,15 @@ def build_for(cfg: TrainConfig):
         text = build_text_tokenizer()
         if image:
             add_image_token(text)
+        if m.text_encoder:
+            add_text_token(text)
         tok = PatternTokenizer(text)
         backbone = small_llama(
             tok,
             hidden=m.small.hidden,
             layers=m.small.layers,
             heads=m.small.heads,
+            intermediate=m.small.intermediate,
             max_positions=max(cfg.data.max_length, 64),
             seed=cfg.optim.seed,
         )
@@ -95,6 +98,8 @@ def build_for(cfg: TrainConfig):
         text = AutoTokenizer.from_pretrained(path)
         if image:
             add_image_token(text)
+        if m.text_encoder:
+            add_text_token(text)
         tok = PatternTokenizer(text)
         backbone = AutoModelForCausalLM.from_pretrained(path)
     config = AIpparelConfig(
@@ -104,6 +109,8 @@ def build_for(cfg: TrainConfig):
         image_encoder=m.image_encoder,
         image_size=m.image_size,
         freeze_vision=m.freeze_image_tower,
+        text_encoder=m.text_encoder,
+        text_max_tokens=m.text_max_tokens,
     )
     return AIpparelModel(backbone, tok, config), tok
 
@@ -136,13 +143,15 @@ def _git_commit() -> str | None:
         return None
 
 
-def _feature_cache(cfg: TrainConfig) -> Path:
-    """Where the frozen encoder's features are kept: ``data.feature_cache``, or a
-    folder beside the first dataset."""
-    if cfg.data.feature_cache:
-        return Path(cfg.data.feature_cache)
-    name = f"{cfg.model.image_encoder}-{cfg.model.image_size}"
-    return Path(cfg.data.shards[0]) / ".features" / name
+def _feature_cache(cfg: TrainConfig, text: bool = False) -> Path:
+    """Where a frozen encoder's features are kept: a folder per encoder under
+    ``data.feature_cache``, or under ``.features`` beside the first dataset."""
+    if text:
+        name = f"{cfg.model.text_encoder}-{cfg.model.text_max_tokens}"
+    else:
+        name = f"{cfg.model.image_encoder}-{cfg.model.image_size}"
+    root = Path(cfg.data.feature_cache) if cfg.data.feature_cache else None
+    return (root or Path(cfg.data.shards[0]) / ".features") / name
 
 
 def _checkpoints(out: Path) -> list[tuple[int, Path]]:
@@ -172,6 +181,8 @@ def _data(cfg: TrainConfig, model, tok, split: str, quiet: bool) -> TrainingData
             features=vision,
             cache=_feature_cache(cfg) if vision is not None else None,
             encoder=str(cfg.model.image_encoder),
+            text_encoder=getattr(model, "text_tower", None),
+            text_cache=_feature_cache(cfg, text=True),
         )
 
 
@@ -182,6 +193,9 @@ def _inputs(batch, device) -> dict:
     kw["encoder_features"] = (
         None if batch.encoder_features is None else batch.encoder_features.to(device)
     )
+    if batch.text_features is not None:
+        kw["text_features"] = batch.text_features.to(device)
+        kw["text_mask"] = batch.text_mask.to(device)
     return kw
 
 
@@ -234,7 +248,7 @@ def _draw_samples(model, val: TrainingData, cfg: TrainConfig, step: int, out: Pa
     device = next(model.parameters()).device
     rows, decoded, valid = [], 0, 0
     for task, sample in picks:
-        prompt, pixels, truth = val.prompt(task, sample)
+        prompt, pixels, truth, text = val.prompt(task, sample)
         budget = max(16, cfg.data.max_length - len(prompt.input_ids))
         if cfg.log.render_max_tokens is not None:
             budget = min(budget, cfg.log.render_max_tokens)
@@ -243,6 +257,7 @@ def _draw_samples(model, val: TrainingData, cfg: TrainConfig, step: int, out: Pa
             max_new_tokens=budget,
             seed=0,
             pixel_values=None if pixels is None else pixels.to(device),
+            texts=None if text is None else [text],
         )[0]
         ok = not got.problems
         good = ok and bool(got.pattern.panels) and is_valid(validate(got.pattern))
