@@ -1,35 +1,44 @@
-# The shipped small model, trained on the 2 CPU cores of a laptop
-# (aipparel train configs/default_cpu.yaml). Sizes follow ../shared/notes/cpu_budget.md:
-# a 256/4 Llama trains at about 6.6k tokens/s in bf16 on two cores.
+# The shipped small model, trained on the 2 CPU cores of a laptop:
+#   aipparel data build --num 16000 --seed 0 --out out/gcdmm --edits-per-garment 2
+#   aipparel train configs/default_cpu.yaml
+# A 256-wide, 4-layer Llama decoder (vocabulary 795) reads the frozen
+# all-MiniLM-L6-v2 sentence encoder's token states for its text and the frozen
+# EfficientNet-Lite0's 4 x 4 feature grid for a picture, each through a trained
+# projector; the paper's regression heads and value embeddings beside it.
 data:
   shards: [out/gcdmm]
   train_split: train
   val_split: validation
   task_mix: {image: 3, description: 1, occasion: 1, image_text: 4, edit: 1}
-  max_length: 2048
+  max_length: 1536
   batching: bucket
+  bucket: 8
 model:
   backbone: small_llama
   small: {hidden: 256, layers: 4, heads: 4}
+  text_encoder: all-minilm-l6-v2
+  text_max_tokens: 96
   image_encoder: efficientnet-lite0
   freeze_image_tower: true
-  image_size: 224
+  image_size: 256
 optim:
-  lr: 6.0e-4
+  lr: 8.0e-4
   betas: [0.9, 0.95]
   weight_decay: 0.0
-  warmup_steps: 100
+  warmup_steps: 150
   schedule: cosine
-  max_steps: 6000
+  max_steps: 2400
   batch_size: 16
   grad_accum: 1
   clip: 1.0
-  bf16: true
+  bf16: true            # only where the device has bf16 arithmetic (not AVX2 CPUs)
   seed: 0
 log:
   out_dir: runs/default_cpu
   log_every: 10
-  eval_every: 250
-  save_every: 250
-  keep_last: 3
+  eval_every: 400
+  val_batches: 8
+  save_every: 100
+  keep_last: 2
   num_render: 4
+  render_max_tokens: 800

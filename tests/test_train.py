@@ -25,6 +25,7 @@ from aipparel.train.loop import train
 runner = CliRunner()
 TINY = [
     "model.image_encoder=null",
+    "model.text_encoder=null",
     "model.small.hidden=32",
     "model.small.layers=1",
     "model.small.heads=2",
@@ -33,6 +34,7 @@ TINY = [
     "log.log_every=1",
     "log.save_every=100",
     "log.val_batches=0",
+    "data.max_length=2048",
 ]
 
 
@@ -43,8 +45,12 @@ def built(tmp_path_factory) -> Path:
     return out
 
 
+SHIPPED = Path(__file__).resolve().parents[1] / "configs" / "default_cpu.yaml"
+
+
 def cfg(built: Path, out: Path, *more: str):
-    return load_config(None, [f"data.shards=[{built}]", f"log.out_dir={out}", *TINY, *more])
+    """The shipped configuration, shrunk: what ``_cli`` runs in a subprocess."""
+    return load_config(SHIPPED, [f"data.shards=[{built}]", f"log.out_dir={out}", *TINY, *more])
 
 
 def test_a_stopped_run_resumes_to_the_uninterrupted_losses(built, tmp_path) -> None:
@@ -139,7 +145,7 @@ def _cli(built: Path, out: Path, *more: str) -> list[str]:
         "-m",
         "aipparel.cli",
         "train",
-        str(Path(__file__).resolve().parents[1] / "configs" / "default_cpu.yaml"),
+        str(SHIPPED),
         f"data.shards=[{built}]",
         f"log.out_dir={out}",
         *TINY,

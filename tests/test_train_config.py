@@ -91,3 +91,21 @@ def test_a_missing_file_and_bad_overrides(tmp_path: Path) -> None:
         load_config(None, ["optim.lr.x=1"])
     with pytest.raises(ConfigError, match=r"optim.lrr: unknown key"):
         load_config(None, ["optim.lrr=1"])
+
+
+def test_the_deepspeed_config_gets_this_runs_batch_figures(tmp_path) -> None:
+    from aipparel.train.loop import deepspeed_config
+
+    shipped = Path(__file__).resolve().parents[1] / "configs"
+    cfg = load_config(
+        shipped / "llava7b_deepspeed.yaml", [f"deepspeed={shipped / 'deepspeed_zero2.json'}"]
+    )
+    ds = deepspeed_config(cfg)
+    assert ds["zero_optimization"]["stage"] == 2
+    assert ds["train_micro_batch_size_per_gpu"] == 10 and ds["gradient_accumulation_steps"] == 1
+    assert ds["gradient_clipping"] == 1.0
+    assert deepspeed_config(load_config(None)) is None
+    broken = tmp_path / "ds.json"
+    broken.write_text("{not json")
+    with pytest.raises(ValueError, match="ds.json: not a readable JSON"):
+        deepspeed_config(load_config(None, [f"deepspeed={broken}"]))

@@ -286,7 +286,9 @@ def _prompt(
 ):
     fields = {"description": description, "occasion": occasion, "instruction": instruction}
     _check_inputs(task, fields, source, n_image_tokens)
-    fields = {k: v.replace("\x00", "").strip() if isinstance(v, str) else v for k, v in fields.items()}
+    fields = {
+        k: v.replace("\x00", "").strip() if isinstance(v, str) else v for k, v in fields.items()
+    }
     encoded_field = TEXT_FIELD.get(task) if text_tokens else None
     if encoded_field is not None:  # the sentence encoder reads it: placeholders here
         fields[encoded_field] = "\x00"
@@ -359,7 +361,15 @@ def build_prompt(
     the task's text (:data:`TEXT_FIELD`) is not spelled out but left to a
     sentence encoder: that many ``<text>`` placeholders stand in its place."""
     seq, q, images, source_span = _prompt(
-        tok, task, description, occasion, instruction, source, n_image_tokens, rng, stitch_seed,
+        tok,
+        task,
+        description,
+        occasion,
+        instruction,
+        source,
+        n_image_tokens,
+        rng,
+        stitch_seed,
         text_tokens,
     )
     return _example(seq, task, q, None, images, source_span, seq.length, None)
@@ -387,7 +397,15 @@ def build_example(
     if eos is None:
         raise ValueError("the text tokenizer has no eos token: the answer cannot end")
     seq, q, images, source_span = _prompt(
-        tok, task, description, occasion, instruction, source, n_image_tokens, rng, stitch_seed,
+        tok,
+        task,
+        description,
+        occasion,
+        instruction,
+        source,
+        n_image_tokens,
+        rng,
+        stitch_seed,
         text_tokens,
     )
     enc = _encoded(tok, answer, stitch_seed, "answer")

@@ -37,11 +37,15 @@ class FrozenMiniLM(nn.Module):
         path = str(_model_dir())
         self.tokenizer = AutoTokenizer.from_pretrained(path, local_files_only=True)
         verbosity = hf_logging.get_verbosity()
+        bars = hf_logging.is_progress_bar_enabled()
         hf_logging.set_verbosity_error()  # the pooling head's unused weights are announced
+        hf_logging.disable_progress_bar()
         try:
             net = AutoModel.from_pretrained(path, local_files_only=True)
         finally:
             hf_logging.set_verbosity(verbosity)
+            if bars:
+                hf_logging.enable_progress_bar()
         net.eval()
         for p in net.parameters():
             p.requires_grad_(False)

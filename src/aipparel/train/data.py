@@ -60,7 +60,11 @@ __all__ = ["BUCKET", "Batch", "TrainingData", "padding_waste"]
 BUCKET = 8  # candidates per batch slot drawn to find rows of similar length (8: 8.9% padding on 60 batches of 16, 4: 13.8%, 1: 43.4%)
 _PROMPT_TASK = {"description": "text"}  # our task names -> the prompt's
 #: the text a sentence encoder reads, per task of ours
-TEXT_FIELD = {t: _FIELD_OF_PROMPT[_PROMPT_TASK.get(t, t)] for t in TASKS if _PROMPT_TASK.get(t, t) in _FIELD_OF_PROMPT}
+TEXT_FIELD = {
+    t: _FIELD_OF_PROMPT[_PROMPT_TASK.get(t, t)]
+    for t in TASKS
+    if _PROMPT_TASK.get(t, t) in _FIELD_OF_PROMPT
+}
 
 
 @dataclass(frozen=True)

@@ -47,7 +47,7 @@ import yaml
 from aipparel.train.config import TrainConfig
 from aipparel.train.data import TrainingData
 
-__all__ = ["TrainResult", "bf16_is_fast", "build_for", "train"]
+__all__ = ["TrainResult", "bf16_is_fast", "build_for", "deepspeed_config", "train"]
 
 _CHECKPOINTS = "checkpoints"
 
@@ -113,6 +113,34 @@ def build_for(cfg: TrainConfig):
         text_max_tokens=m.text_max_tokens,
     )
     return AIpparelModel(backbone, tok, config), tok
+
+
+def deepspeed_config(cfg: TrainConfig) -> dict | None:
+    """The DeepSpeed JSON that ``cfg.deepspeed`` names, with this run's figures in
+    place of ``"auto"``: the micro-batch (``optim.batch_size``), the accumulation
+    and the clipping. (``accelerate`` fills ``train_batch_size`` and ``bf16`` from
+    the launch.) None without one; ValueError naming the file when unreadable."""
+    if not cfg.deepspeed:
+        return None
+    path = Path(cfg.deepspeed)
+    try:
+        ds = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ValueError(f"deepspeed: {path}: no such file") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ValueError(f"deepspeed: {path}: not a readable JSON file ({err})") from None
+    if not isinstance(ds, dict):
+        raise ValueError(f"deepspeed: {path}: expected a JSON object")
+    o = cfg.optim
+    filled = {
+        "train_micro_batch_size_per_gpu": o.batch_size,
+        "gradient_accumulation_steps": o.grad_accum,
+        "gradient_clipping": o.clip if o.clip is not None else 0.0,
+    }
+    for key, value in filled.items():
+        if ds.get(key, "auto") == "auto":
+            ds[key] = value
+    return ds
 
 
 def bf16_is_fast() -> bool:
@@ -303,11 +331,23 @@ def train(
     # a batch of one task leaves the other tasks' parts (the image projector on a
     # text batch) without gradients: DDP must not wait for them
     ddp = DistributedDataParallelKwargs(find_unused_parameters=True)
+    plugin = None
+    ds = deepspeed_config(cfg)
+    if ds is not None and torch.cuda.is_available():
+        from accelerate.utils import DeepSpeedPlugin
+
+        plugin = DeepSpeedPlugin(hf_ds_config=ds)
+    elif ds is not None:
+        warnings.warn(
+            f"deepspeed: {cfg.deepspeed} needs CUDA GPUs; training without DeepSpeed",
+            stacklevel=2,
+        )
     acc = Accelerator(
         mixed_precision="bf16" if bf16 else "no",
         gradient_accumulation_steps=o.grad_accum,
         step_scheduler_with_optimizer=False,
         kwargs_handlers=[ddp],
+        deepspeed_plugin=plugin,
     )
     out = Path(lg.out_dir)
     if acc.is_main_process:
