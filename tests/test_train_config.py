@@ -21,7 +21,9 @@ def test_shipped_configs_load_with_the_papers_task_mix(name: str) -> None:
         {"image": 0.3, "description": 0.1, "occasion": 0.1, "image_text": 0.4, "edit": 0.1}
     )
     assert c.optim.betas == (0.9, 0.95) and c.optim.weight_decay == 0.0
-    assert c.optim.warmup_steps == 100 and c.optim.clip == 1.0 and c.optim.bf16
+    assert c.optim.clip == 1.0 and c.optim.bf16
+    # the paper's 100 warm-up steps; our small model warms a little longer
+    assert c.optim.warmup_steps == (150 if name == "default_cpu.yaml" else 100)
 
 
 def test_the_paper_recipe_is_the_original_codes() -> None:

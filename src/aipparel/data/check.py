@@ -537,10 +537,12 @@ def summarize(results: Iterable[tuple[str, list[Finding]]]) -> dict:
     by_field: Counter = Counter()
     by_why: Counter = Counter()
     examples = []
+    flagged = []
     for gid, findings in results:
         n += 1
         if findings:
             bad += 1
+            flagged.append(gid)
             if len(examples) < 40:
                 examples.append({"id": gid, "findings": [f.to_dict() for f in findings]})
         for f in findings:
@@ -553,7 +555,27 @@ def summarize(results: Iterable[tuple[str, list[Finding]]]) -> dict:
         "by_field": dict(by_field.most_common()),
         "by_reason": dict(by_why.most_common(30)),
         "examples": examples,
+        "flagged": flagged,  # every garment with a contradiction (training leaves them out)
     }
+
+
+def flagged_ids(folder) -> set[str] | None:
+    """The ids of the garments ``aipparel data check`` found a contradiction in
+    (``FOLDER/check/check.json``); None when the folder was never checked."""
+    import json
+    from pathlib import Path
+
+    path = Path(folder) / "check" / "check.json"
+    if not path.exists():
+        return None
+    report = json.loads(path.read_text(encoding="utf-8"))
+    if "flagged" in report:
+        return set(report["flagged"])
+    # a report written before "flagged" existed: its examples, when they are all
+    examples = report.get("examples", [])
+    if report.get("with_contradiction", 0) > len(examples):
+        return None
+    return {e["id"] for e in examples}
 
 
 def language_stats(texts: Iterable[str]) -> dict:

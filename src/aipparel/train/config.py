@@ -34,6 +34,8 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from aipparel.model.tasks import TASKS
+
 __all__ = [
     "TASKS",
     "ConfigError",
@@ -48,7 +50,6 @@ __all__ = [
 ]
 
 #: the tasks a configuration can mix (the text task split in its two kinds)
-TASKS = ("image", "description", "occasion", "image_text", "edit")
 PAPER_TASK_MIX = {"image": 3.0, "description": 1.0, "occasion": 1.0, "image_text": 4.0, "edit": 1.0}
 
 
@@ -72,7 +73,7 @@ class DataConfig(_Section):
     batching: Literal["bucket"] = "bucket"
     bucket: int = Field(8, ge=1, le=64)  # candidates per batch slot (aipparel.train.data)
     feature_cache: str | None = None  # frozen-encoder features; default beside the shards
-    workers: int = Field(0, ge=0, le=64)
+    skip_flagged: bool = True  # leave out garments `aipparel data check` contradicted
 
     @field_validator("task_mix")
     @classmethod

@@ -1,15 +1,8 @@
 """Training batches from built datasets: task mixing, length bucketing, resumable order.
 
 The rows of the Parquet shards ``aipparel data build`` wrote become samples of
-five tasks (the paper's, with text split in two):
-
-| task | needs in the row | the prompt gives |
-|---|---|---|
-| ``image`` | a front picture | the picture |
-| ``description`` | a description | the description (``text`` task) |
-| ``occasion`` | an occasion | the occasion |
-| ``image_text`` | a picture and a description | both |
-| ``edit`` | an edit pair with a built edited pattern | the source pattern and the forward instruction; the answer is the edited pattern (each of a row's pairs is a sample) |
+the five tasks as :mod:`aipparel.model.tasks` reads them (the paper's, with
+text split in descriptions and occasions).
 
 **Mixing.** Every batch is of one task (so a batch's rows all have the same
 number of image placeholders, as the model needs), drawn by the configured
@@ -38,7 +31,6 @@ exactly the batches an uninterrupted one would, with no data-loader state.
 from __future__ import annotations
 
 import hashlib
-import io
 import os
 import warnings
 from collections.abc import Callable, Mapping, Sequence
@@ -46,31 +38,27 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from PIL import Image
 
+from aipparel.data.check import flagged_ids
 from aipparel.data.dataset import GarmentSample, read_dataset
-from aipparel.model.prompts import TEXT_FIELD as _FIELD_OF_PROMPT
 from aipparel.model.prompts import Example, build_example, build_prompt, collate
+from aipparel.model.tasks import (
+    IMAGE_TASKS,
+    PROMPT_TASK,
+    TEXT_FIELD,
+    Sample,
+    pixels,
+    prompt_fields,
+    task_pools,
+    text_of,
+)
 from aipparel.pattern.spec import Pattern, from_spec
 from aipparel.tokenizer.commands import PatternTokenizer
-from aipparel.train.config import TASKS
 
 __all__ = ["BUCKET", "Batch", "TrainingData", "padding_waste"]
 
 BUCKET = 8  # candidates per batch slot drawn to find rows of similar length (8: 8.9% padding on 60 batches of 16, 4: 13.8%, 1: 43.4%)
-_PROMPT_TASK = {"description": "text"}  # our task names -> the prompt's
-#: the text a sentence encoder reads, per task of ours
-TEXT_FIELD = {
-    t: _FIELD_OF_PROMPT[_PROMPT_TASK.get(t, t)]
-    for t in TASKS
-    if _PROMPT_TASK.get(t, t) in _FIELD_OF_PROMPT
-}
-
-
-@dataclass(frozen=True)
-class _Sample:
-    row: int
-    edit: int = -1  # which edit pair of the row (edit task)
+_Sample = Sample  # a (row, edit) sample of a task
 
 
 @dataclass
@@ -121,6 +109,7 @@ class TrainingData:
         encoder: str = "encoder",
         text_encoder=None,
         text_cache: str | os.PathLike | None = None,
+        skip_flagged: bool = False,
     ):
         self.tok = tokenizer
         self.seed = int(seed)
@@ -134,9 +123,21 @@ class TrainingData:
         self.text_encoder = text_encoder
         self.text_cache = None if text_cache is None else Path(text_cache)
         self._text_counts: dict[str, int] = {}
-        self.rows: list[GarmentSample] = [
-            s for folder in folders for s in read_dataset(folder, split=split)
-        ]
+        self.rows: list[GarmentSample] = []
+        self.skipped = 0
+        for folder in folders:
+            flagged = flagged_ids(folder) if skip_flagged else None
+            if skip_flagged and flagged is None:
+                warnings.warn(
+                    f"{folder}: not checked (run aipparel data check {folder}); "
+                    "every garment is used",
+                    stacklevel=2,
+                )
+            for s in read_dataset(folder, split=split):
+                if flagged and s.id in flagged:
+                    self.skipped += 1
+                    continue
+                self.rows.append(s)
         self._patterns: dict[tuple[int, int], Pattern] = {}
         self._lengths: dict[tuple[str, _Sample], int] = {}
         pools = self._pools()
@@ -160,21 +161,7 @@ class TrainingData:
     # ------------------------------------------------------------------ samples
 
     def _pools(self) -> dict[str, list[_Sample]]:
-        pools: dict[str, list[_Sample]] = {t: [] for t in TASKS}
-        for i, r in enumerate(self.rows):
-            picture = bool(r.front_png)
-            if picture:
-                pools["image"].append(_Sample(i))
-            if r.description:
-                pools["description"].append(_Sample(i))
-                if picture:
-                    pools["image_text"].append(_Sample(i))
-            if r.occasion:
-                pools["occasion"].append(_Sample(i))
-            for k, e in enumerate(r.edits):
-                if e.get("edited_specification") is not None and e.get("forward"):
-                    pools["edit"].append(_Sample(i, k))
-        return pools
+        return task_pools(self.rows)
 
     def _pattern(self, row: int, edit: int = -1) -> Pattern:
         key = (row, edit)
@@ -186,14 +173,7 @@ class TrainingData:
 
     def text_of(self, task: str, s: _Sample) -> str | None:
         """The text a sentence encoder reads for this sample (None: none, or no encoder)."""
-        if self.text_encoder is None or task not in TEXT_FIELD:
-            return None
-        r = self.rows[s.row]
-        return {
-            "description": r.description,
-            "occasion": r.occasion,
-            "instruction": r.edits[s.edit]["forward"] if s.edit >= 0 else None,
-        }[TEXT_FIELD[task]]
+        return None if self.text_encoder is None else text_of(self.rows[s.row], task, s)
 
     def _text_tokens(self, text: str | None) -> int:
         if text is None:
@@ -204,18 +184,10 @@ class TrainingData:
 
     def _inputs(self, task: str, s: _Sample) -> tuple[dict, Pattern, int]:
         """(the prompt's inputs, the answer pattern, image placeholders) of a sample."""
-        r = self.rows[s.row]
-        kw: dict = {}
-        answer = self._pattern(s.row)
-        if task in ("description", "image_text"):
-            kw["description"] = r.description
-        if task == "occasion":
-            kw["occasion"] = r.occasion
-        if task == "edit":
-            kw["instruction"] = r.edits[s.edit]["forward"]
-            kw["source"] = answer
-            answer = self._pattern(s.row, s.edit)
-        n_img = self.n_image_tokens if task in ("image", "image_text") else 0
+        source = self._pattern(s.row)
+        kw = prompt_fields(self.rows[s.row], task, s, source)
+        answer = self._pattern(s.row, s.edit) if task == "edit" else source
+        n_img = self.n_image_tokens if task in IMAGE_TASKS else 0
         kw["text_tokens"] = self._text_tokens(self.text_of(task, s))
         return kw, answer, n_img
 
@@ -225,7 +197,7 @@ class TrainingData:
         stitch = None if rng is None else int(rng.integers(0, 2**31 - 1))
         return build_example(
             self.tok,
-            _PROMPT_TASK.get(task, task),
+            PROMPT_TASK[task],
             answer,
             n_image_tokens=n_img,
             rng=rng,
@@ -237,7 +209,7 @@ class TrainingData:
         """(the prompt to generate from, its pictures or None, the expected pattern,
         the sentence encoder's text or None)."""
         kw, answer, n_img = self._inputs(task, s)
-        prompt = build_prompt(self.tok, _PROMPT_TASK.get(task, task), n_image_tokens=n_img, **kw)
+        prompt = build_prompt(self.tok, PROMPT_TASK[task], n_image_tokens=n_img, **kw)
         pixels = self.pixels([s.row]) if n_img else None
         return prompt, pixels, answer, self.text_of(task, s)
 
@@ -259,16 +231,7 @@ class TrainingData:
 
     def pixels(self, rows: Sequence[int]):
         """Front pictures as a (B, 3, S, S) float tensor in [-1, 1]."""
-        import torch
-
-        out = np.empty((len(rows), 3, self.image_size, self.image_size), dtype=np.float32)
-        for i, row in enumerate(rows):
-            img = Image.open(io.BytesIO(self.rows[row].front_png)).convert("RGB")
-            if img.size != (self.image_size, self.image_size):
-                img = img.resize((self.image_size, self.image_size), Image.Resampling.BILINEAR)
-            a = np.asarray(img, dtype=np.float32) / 127.5 - 1.0
-            out[i] = a.transpose(2, 0, 1)
-        return torch.from_numpy(out)
+        return pixels([self.rows[r].front_png for r in rows], self.image_size)
 
     def encoded(self, rows: Sequence[int]):
         """The frozen encoder's features of the rows' front pictures, (B, N, F),
@@ -371,7 +334,7 @@ class TrainingData:
             )
         tensors = collate(examples, self.tok.text.pad_token_id)
         pixels = feats = None
-        if task in ("image", "image_text"):
+        if task in IMAGE_TASKS:
             rows = [s.row for s in chosen]
             if self.features is not None:
                 feats = self.encoded(rows)

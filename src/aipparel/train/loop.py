@@ -211,6 +211,7 @@ def _data(cfg: TrainConfig, model, tok, split: str, quiet: bool) -> TrainingData
             encoder=str(cfg.model.image_encoder),
             text_encoder=getattr(model, "text_tower", None),
             text_cache=_feature_cache(cfg, text=True),
+            skip_flagged=cfg.data.skip_flagged,
         )
 
 
