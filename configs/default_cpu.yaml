@@ -27,7 +27,7 @@ optim:
   weight_decay: 0.0
   warmup_steps: 150
   schedule: cosine
-  max_steps: 1500
+  max_steps: 1000
   batch_size: 16
   grad_accum: 1
   clip: 1.0

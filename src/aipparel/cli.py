@@ -392,6 +392,124 @@ def evaluate(
             typer.echo(f"wrote {out}")
 
 
+@app.command("evaluate-model")
+def evaluate_model_command(
+    model: Path | None = typer.Argument(
+        None, help="a saved AIpparel model folder (leave out with --baseline)"
+    ),
+    data: Path = typer.Option(
+        ..., "--data", help="a dataset folder written by `aipparel data build`"
+    ),
+    split: str = typer.Option("test", "--split", help="train, validation or test"),
+    task: str = typer.Option(
+        "all", "--task", help="text, occasion, image, image_text, edit or all"
+    ),
+    limit: int | None = typer.Option(None, "--limit", help="at most this many samples a task"),
+    out: Path | None = typer.Option(
+        None, "--out", help="report folder (default out/eval/<model or baseline>)"
+    ),
+    baseline: str | None = typer.Option(
+        None, "--baseline", help="retrieval, copy-source or mean-garment instead of a model"
+    ),
+    batch_size: int = typer.Option(8, "--batch-size", help="prompts generated together"),
+    max_new_tokens: int = typer.Option(1500, "--max-new-tokens", help="token budget a garment"),
+    temperature: float = typer.Option(0.0, "--temperature", help="0: greedy"),
+    seed: int = typer.Option(0, "--seed", help="sampling seed"),
+    index_limit: int | None = typer.Option(
+        None, "--index-limit", help="retrieval: index only the first N training garments"
+    ),
+    prompts: Path | None = typer.Option(
+        None, "--prompts", help="also score hand-written prompts (JSON Lines with expectations)"
+    ),
+) -> None:
+    """Generate for every sample of a split and task, write each prediction beside
+    its ground truth, and report the paper's metrics under both protocols (or the
+    same for a baseline)."""
+    import warnings
+
+    from aipparel.data.dataset import DatasetError, read_dataset
+    from aipparel.evaluate import harness as H
+    from aipparel.model.tasks import TASKS
+
+    names = {"text": "description"}
+    if task == "all":
+        tasks = list(TASKS)
+    elif names.get(task, task) in TASKS:
+        tasks = [names.get(task, task)]
+    else:
+        _fail(f"--task: expected text, occasion, image, image_text, edit or all, got {task!r}")
+    if split not in ("train", "validation", "test"):
+        _fail(f"--split: expected train, validation or test, got {split!r}")
+    if (model is None) == (baseline is None):
+        _fail("give a model folder or --baseline NAME (one of them)")
+    if baseline is not None and baseline not in H.BASELINES:
+        _fail(f"--baseline: expected {', '.join(H.BASELINES)}, got {baseline!r}")
+    for name, value in (("--limit", limit), ("--batch-size", batch_size),
+                        ("--max-new-tokens", max_new_tokens), ("--index-limit", index_limit)):  # fmt: skip
+        if value is not None and value < 1:
+            _fail(f"{name}: must be at least 1, got {value}")
+    if temperature < 0:
+        _fail(f"--temperature: must be >= 0, got {temperature}")
+    if not (data / "data").is_dir():
+        _fail(f"{data}: not a built dataset (no data/ folder)")
+    if prompts is not None and not prompts.is_file():
+        _fail(f"--prompts: {prompts}: no such file")
+    warnings.simplefilter("ignore")
+    label = baseline or (model.name if model.name != "final" else model.parent.name)
+    out = out or Path("out") / "eval" / label
+
+    def say(msg: str) -> None:
+        typer.echo(msg, err=True)
+
+    try:
+        if model is not None:
+            from aipparel.model import AIpparelModel
+
+            try:
+                loaded = AIpparelModel.from_pretrained(model)
+            except (OSError, ValueError) as err:
+                _fail(f"{model}: cannot load the model: {err}")
+            predictor = H.ModelPredictor(
+                loaded, batch_size, max_new_tokens, temperature=temperature, seed=seed
+            )
+        elif baseline == "copy-source":
+            predictor = H.CopySource()
+        else:
+            train_rows = list(read_dataset(data, split="train"))
+            if baseline == "mean-garment":
+                predictor = H.MeanGarment(train_rows)
+            else:
+                predictor = H.RetrievalBaseline(
+                    train_rows, cache=data / ".features" / "retrieval", index_limit=index_limit,
+                    progress=say,
+                )  # fmt: skip
+        last = {}
+
+        def progress(t: str, done: int, total: int) -> None:
+            if done == total or done - last.get(t, -(10**9)) >= max(1, total // 10):
+                say(f"{t}: {done}/{total}")
+                last[t] = done
+
+        extra = {}
+        if prompts is not None:
+            from aipparel.evaluate.prompts import score_prompts
+
+            if model is None:
+                _fail("--prompts needs a model (the baselines answer dataset samples)")
+            say(f"scoring the prompts of {prompts}")
+            extra["prompts"] = score_prompts(loaded, prompts, out / "prompts", seed=seed)
+        result = H.evaluate_model(
+            predictor, data, out, split=split, tasks=tasks, limit=limit,
+            chunk=batch_size, progress=progress, label=label, extra=extra,
+        )  # fmt: skip
+    except (DatasetError, SpecError) as err:
+        _fail(str(err))
+    except ValueError as err:
+        _fail(f"{data}: {err}")
+    typer.echo(H.report_markdown(result))
+    typer.echo(f"wrote {out / 'report.md'}, {out / 'report.json'} and {out / 'contact_sheet.png'}")
+
+
 # --- data (the dataset builder) --------------------------------------------------
 
 data_app = typer.Typer(

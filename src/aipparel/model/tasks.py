@@ -17,7 +17,9 @@ Each edit pair of a row is a sample of its own (``Sample(row, edit=k)``).
 
 from __future__ import annotations
 
+import hashlib
 import io
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -102,3 +104,55 @@ def pixels(pngs: Sequence[bytes], size: int):
             img = img.resize((size, size), Image.Resampling.BILINEAR)
         out[i] = (np.asarray(img, dtype=np.float32) / 127.5 - 1.0).transpose(2, 0, 1)
     return torch.from_numpy(out)
+
+
+class FeatureCache:
+    """A frozen encoder's output per input, kept in ``folder`` as
+    ``<sha256 of prefix + input>.npy`` (written under a temporary name and
+    renamed, so a killed run leaves no half file). ``folder`` None: nothing kept."""
+
+    def __init__(self, folder, prefix: bytes, store_dtype=np.float32):
+        from pathlib import Path
+
+        self.folder = None if folder is None else Path(folder)
+        self.prefix = prefix
+        self.store_dtype = store_dtype
+
+    def key(self, data: bytes) -> str:
+        return hashlib.sha256(self.prefix + data).hexdigest()[:32]
+
+    def get(self, inputs: Sequence[bytes], compute) -> list[np.ndarray]:
+        """The features of ``inputs``: read where kept, else ``compute(missing
+        indices)`` (a list of arrays) and kept. Returned as stored (a float16
+        store gives float16 values, fresh or not)."""
+        keys = [self.key(d) for d in inputs]
+        found: dict[int, np.ndarray] = {}
+        if self.folder is not None:
+            for i, k in enumerate(keys):
+                path = self.folder / f"{k}.npy"
+                if path.exists():
+                    found[i] = np.load(path)
+        missing = [i for i in range(len(inputs)) if i not in found]
+        if missing:
+            fresh = compute(missing)
+            if self.folder is not None:
+                self.folder.mkdir(parents=True, exist_ok=True)
+            for i, a in zip(missing, fresh, strict=True):
+                a = np.asarray(a).astype(self.store_dtype)
+                found[i] = a
+                if self.folder is not None:
+                    tmp = self.folder / f".{keys[i]}.{os.getpid()}.npy"
+                    np.save(tmp, a)
+                    os.replace(tmp, self.folder / f"{keys[i]}.npy")
+        return [found[i] for i in range(len(inputs))]
+
+
+def image_cache(folder, encoder: str, size: int) -> FeatureCache:
+    """Where an image encoder's features of pictures at ``size`` px are kept."""
+    return FeatureCache(folder, encoder.encode() + b"\0" + str(size).encode() + b"\0")
+
+
+def text_cache(folder, encoder) -> FeatureCache:
+    """Where a sentence encoder's token states are kept (float16)."""
+    tag = f"{type(encoder).__name__}-{encoder.max_tokens}".encode()
+    return FeatureCache(folder, tag + b"\0", np.float16)

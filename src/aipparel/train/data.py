@@ -30,7 +30,6 @@ exactly the batches an uninterrupted one would, with no data-loader state.
 
 from __future__ import annotations
 
-import hashlib
 import os
 import warnings
 from collections.abc import Callable, Mapping, Sequence
@@ -47,9 +46,11 @@ from aipparel.model.tasks import (
     PROMPT_TASK,
     TEXT_FIELD,
     Sample,
+    image_cache,
     pixels,
     prompt_fields,
     task_pools,
+    text_cache,
     text_of,
 )
 from aipparel.pattern.spec import Pattern, from_spec
@@ -238,66 +239,35 @@ class TrainingData:
         from the cache where they are, computed (and kept) where not."""
         import torch
 
-        keys = [
-            hashlib.sha256(
-                self.encoder.encode()
-                + b"\0"
-                + str(self.image_size).encode()
-                + b"\0"
-                + self.rows[r].front_png
-            ).hexdigest()[:32]
-            for r in rows
-        ]
-        found: dict[int, np.ndarray] = {}
-        if self.cache is not None:
-            for i, k in enumerate(keys):
-                path = self.cache / f"{k}.npy"
-                if path.exists():
-                    found[i] = np.load(path)
-        missing = [i for i in range(len(rows)) if i not in found]
-        if missing:
+        def compute(missing: list[int]) -> list[np.ndarray]:
             with torch.no_grad():
-                fresh = self.features(self.pixels([rows[i] for i in missing])).float().numpy()
-            for j, i in enumerate(missing):
-                found[i] = fresh[j]
-                if self.cache is not None:
-                    self.cache.mkdir(parents=True, exist_ok=True)
-                    tmp = self.cache / f".{keys[i]}.{os.getpid()}.npy"
-                    np.save(tmp, fresh[j])
-                    os.replace(tmp, self.cache / f"{keys[i]}.npy")
-        return torch.from_numpy(np.stack([found[i] for i in range(len(rows))]))
+                out = self.features(self.pixels([rows[i] for i in missing])).float().numpy()
+            return list(out)
+
+        cache = image_cache(self.cache, self.encoder, self.image_size)
+        found = cache.get([self.rows[r].front_png for r in rows], compute)
+        return torch.from_numpy(np.stack(found).astype(np.float32))
 
     def encoded_texts(self, texts: Sequence[str]):
         """The sentence encoder's states of ``texts``: (B, T, 384) zero-padded and the
-        (B, T) mask of real ones; each text's states kept in ``text_cache`` (float16,
-        ``<sha256 of encoder and text>.npy``) and computed once."""
+        (B, T) mask of real ones; each text's states kept in ``text_cache`` (float16)
+        and computed once."""
         import torch
 
-        tag = f"{type(self.text_encoder).__name__}-{self.text_encoder.max_tokens}".encode()
-        keys = [hashlib.sha256(tag + b"\0" + t.encode("utf-8")).hexdigest()[:32] for t in texts]
-        found: dict[int, np.ndarray] = {}
-        if self.text_cache is not None:
-            for i, k in enumerate(keys):
-                path = self.text_cache / f"{k}.npy"
-                if path.exists():
-                    found[i] = np.load(path).astype(np.float32)
-        missing = [i for i in range(len(texts)) if i not in found]
-        if missing:
+        def compute(missing: list[int]) -> list[np.ndarray]:
             states, mask = self.text_encoder([texts[i] for i in missing])
-            for j, i in enumerate(missing):
-                found[i] = states[j][mask[j]].numpy()
-                if self.text_cache is not None:
-                    self.text_cache.mkdir(parents=True, exist_ok=True)
-                    tmp = self.text_cache / f".{keys[i]}.{os.getpid()}.npy"
-                    np.save(tmp, found[i].astype(np.float16))
-                    os.replace(tmp, self.text_cache / f"{keys[i]}.npy")
-                    found[i] = found[i].astype(np.float16).astype(np.float32)  # as cached
-        width = max(len(a) for a in found.values())
+            return [states[j][mask[j]].numpy() for j in range(len(missing))]
+
+        cache = text_cache(self.text_cache, self.text_encoder)
+        found = [
+            a.astype(np.float32) for a in cache.get([t.encode("utf-8") for t in texts], compute)
+        ]
+        width = max(len(a) for a in found)
         feats = np.zeros((len(texts), width, found[0].shape[-1]), dtype=np.float32)
         mask = np.zeros((len(texts), width), dtype=bool)
-        for i in range(len(texts)):
-            feats[i, : len(found[i])] = found[i]
-            mask[i, : len(found[i])] = True
+        for i, a in enumerate(found):
+            feats[i, : len(a)] = a
+            mask[i, : len(a)] = True
         return torch.from_numpy(feats), torch.from_numpy(mask)
 
     # ------------------------------------------------------------------ batches
