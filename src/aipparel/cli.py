@@ -392,6 +392,66 @@ def evaluate(
             typer.echo(f"wrote {out}")
 
 
+@app.command("generate")
+def generate_command(
+    text: str | None = typer.Option(None, "--text", help="a description of the garment"),
+    image: Path | None = typer.Option(None, "--image", help="a picture of the garment"),
+    occasion: str | None = typer.Option(
+        None, "--occasion", help="what it is for, e.g. 'a garden party'"
+    ),
+    pattern: Path | None = typer.Option(None, "--pattern", help="a specification to edit"),
+    instruction: str | None = typer.Option(None, "--instruction", help="how to change --pattern"),
+    model: Path | None = typer.Option(
+        None, "--model", help="model folder (default: the shipped one)"
+    ),
+    num_samples: int = typer.Option(1, "--num-samples", help="patterns to draw (valid ones first)"),
+    temperature: float | None = typer.Option(
+        None, "--temperature", help="0: greedy (default for one sample; 0.7 for several)"
+    ),
+    seed: int = typer.Option(0, "--seed", help="sampling seed"),
+    out: Path = typer.Option(Path("out/generate"), "--out", help="output folder"),
+    name: str = typer.Option("garment", "--name", help="file name stem of the outputs"),
+) -> None:
+    """A sewing pattern from a sentence, a picture, both, an occasion, or a pattern
+    and an edit instruction: specification, flat SVG and PNG, front and back
+    pictures, validation findings and the prompt."""
+    import warnings
+
+    from aipparel.model.pipeline import GenerateError, generate, write_outputs
+
+    if image is not None and not image.is_file():
+        _fail(f"--image: {image}: no such file")
+    if pattern is not None and not pattern.is_file():
+        _fail(f"--pattern: {pattern}: no such file")
+    if not name or any(c in name for c in "/\\\0"):
+        _fail(f"--name: {name!r} is not a file name stem")
+    warnings.simplefilter("ignore")
+    try:
+        results = generate(
+            text,
+            image=image,
+            occasion=occasion,
+            pattern=pattern,
+            instruction=instruction,
+            model=model,
+            num_samples=num_samples,
+            temperature=temperature,
+            seed=seed,
+        )
+    except GenerateError as err:
+        _fail(str(err))
+    for k, r in enumerate(results):
+        stem = name if k == 0 else f"{name}_{k + 1}"
+        try:
+            paths = write_outputs(r, out, stem)
+        except OSError as err:
+            _fail(f"{out}: cannot write: {err.strerror or err}")
+        state = "valid" if r.valid else "INVALID (see the findings)"
+        typer.echo(f"{r.task}: {len(r.pattern.panels)} panels, {state}: {paths['specification']}")
+        shown = ", ".join(str(p.name) for key, p in paths.items() if key != "specification")
+        typer.echo(f"  also {shown} in {out}")
+
+
 @app.command("evaluate-model")
 def evaluate_model_command(
     model: Path | None = typer.Argument(

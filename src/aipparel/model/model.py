@@ -143,6 +143,10 @@ class AIpparelModel(nn.Module):
             tokenizer.stats.vertex_scale
         )
         self.register_buffer("origin", origin.float(), persistent=False)
+        if self.config.image_encoder is not None and not self.config.image_token:
+            from aipparel.model.prompts import IMAGE_TOKEN
+
+            self.config.image_token = IMAGE_TOKEN  # the placeholder the prompts write
         self.image_token_id = (
             tokenizer.text.convert_tokens_to_ids(self.config.image_token)
             if self.config.image_token
@@ -481,9 +485,17 @@ class AIpparelModel(nn.Module):
             from transformers import LlavaForConditionalGeneration as Loader
         else:
             Loader = AutoModelForCausalLM  # noqa: N806
-        backbone = Loader.from_pretrained(
-            str(path / "backbone"), local_files_only=True, dtype=torch_dtype
-        )
+        from transformers.utils import logging as hf_logging
+
+        bars = hf_logging.is_progress_bar_enabled()
+        hf_logging.disable_progress_bar()  # "Loading weights" for a local folder says nothing
+        try:
+            backbone = Loader.from_pretrained(
+                str(path / "backbone"), local_files_only=True, dtype=torch_dtype
+            )
+        finally:
+            if bars:
+                hf_logging.enable_progress_bar()
         model = cls(backbone, tok, cfg, init_new_tokens=False)
         state = load_file(str(path / HEADS_NAME))
         for name in model._own_parts():

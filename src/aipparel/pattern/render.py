@@ -161,15 +161,27 @@ def flat_layout(pattern: Pattern) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     return placed
 
 
+def _centre(poly) -> np.ndarray:
+    """A polygon's centroid, or the middle of its bounds when it encloses no area
+    (a degenerate outline, as an untrained model writes them)."""
+    c = poly.centroid
+    if not c.is_empty:
+        return np.array(c.coords[0])
+    if poly.is_empty:
+        return np.zeros(2)
+    x0, y0, x1, y1 = poly.bounds
+    return np.array([(x0 + x1) / 2, (y0 + y1) / 2])
+
+
 def _separate(names, polys, maps, pattern: Pattern) -> None:
     """Push overlapping panels apart, largest panels staying put, smaller ones moving
     away from the garment's centre (a collar goes up, a cuff out along its sleeve)."""
     order = sorted(names, key=lambda n: -polys[n].area)
-    centre = np.mean([np.array(polys[n].centroid.coords[0]) for n in names], axis=0)
+    centre = np.mean([_centre(polys[n]) for n in names], axis=0)
     fixed: list[shapely.Polygon] = []
     for name in order:
         poly = polys[name]
-        c = np.array(poly.centroid.coords[0])
+        c = _centre(poly)
         direction = c - centre
         norm = np.linalg.norm(direction)
         direction = direction / norm if norm > 1e-6 else np.array([0.0, -1.0])

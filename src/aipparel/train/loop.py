@@ -158,6 +158,15 @@ def bf16_is_fast() -> bool:
     return "avx512_bf16" in flags or "amx_bf16" in flags
 
 
+def _version(package: str) -> str | None:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(package)
+    except PackageNotFoundError:
+        return None
+
+
 def _git_commit() -> str | None:
     try:
         return subprocess.run(
@@ -358,6 +367,13 @@ def train(
             "git_commit": _git_commit(),
             "python": platform.python_version(),
             "torch": torch.__version__,
+            "transformers": _version("transformers"),
+            "accelerate": _version("accelerate"),
+            "aipparel": _version("aipparel"),
+            "platform": platform.platform(),
+            "cpus": os.cpu_count(),
+            "threads": torch.get_num_threads(),
+            "bf16_fast": bf16_is_fast(),
             "processes": acc.num_processes,
             "device": str(acc.device),
             "mixed_precision": acc.mixed_precision,
