@@ -1,9 +1,11 @@
 """``make demo``: the most complete job the project can run on its shipped defaults.
 
-Today: build a flared skirt with a waistband in code, validate it, save its
-GarmentCode specification, render it flat (SVG + PNG) and placed in 3D (front and
-back PNG), and tokenize it as the model reads it, decoding and scoring the round
-trip. Later stages (generator, trained model) extend this job.
+Build a flared skirt with a waistband in code, validate it, save its GarmentCode
+specification, render it flat (SVG + PNG) and placed in 3D (front and back PNG),
+and tokenize it as the model reads it, decoding and scoring the round trip. Then,
+with the shipped model (``models/aipparel-small``), generate a garment from a
+sentence, one from a picture of a test-split garment made here, and edit the
+first with an instruction.
 """
 
 from __future__ import annotations
@@ -12,7 +14,16 @@ import json
 from collections.abc import Callable
 from pathlib import Path
 
-from aipparel.pattern.spec import Circle, Edge, Panel, Pattern, Quadratic, Stitch, StitchSide
+from aipparel.pattern.spec import (
+    Circle,
+    Edge,
+    Panel,
+    Pattern,
+    Quadratic,
+    Stitch,
+    StitchSide,
+    from_spec,
+)
 from aipparel.pattern.validate import is_valid, summarize, validate
 
 
@@ -129,5 +140,81 @@ def run_demo(out: Path, echo: Callable[[str], None] = print) -> dict[str, Path]:
     written["tokens"] = _tokenize(pattern, out / "skirt_tokens.txt", echo)
     for key, path in written.items():
         echo(f"  {key:14s} {path}")
+    made = run_model_demo(out, echo)
+    if made:
+        for key, path in made.items():
+            echo(f"  {key:22s} {path}")
+        written.update(made)
     echo(f"outputs are in {out.resolve()}")
+    return written
+
+
+DEMO_TEXT = "A fitted sleeveless dress with a round neckline and a knee-length flared skirt"
+DEMO_EDIT = "Make the skirt longer, down to the ankles."
+
+
+def test_split_picture(max_attempts: int = 400) -> tuple[str, bytes, Pattern]:
+    """(id, front picture, pattern) of the first garment that ``aipparel data
+    build --seed 0`` would put in its test split and that has a bottom (so that
+    the picture shows a whole garment), made here from its design."""
+    import numpy as np
+
+    from aipparel.data.dataset import make_sample, sampled_id, split_of
+    from aipparel.garments import DesignSpace
+    from aipparel.garments.builder import GarmentError
+    from aipparel.garments.sampling import sample
+
+    space = DesignSpace.default()
+    for attempt in range(max_attempts):
+        gid = sampled_id(0, attempt)
+        if split_of(gid) != "test":
+            continue
+        design = sample(space, np.random.default_rng([0, attempt]))
+        try:
+            row, _ = make_sample(design, garment_id=gid, seed=0, editor=None)
+        except GarmentError:
+            continue
+        if row.front_png and any(
+            n.startswith(("skirt", "pant")) for n in row.specification["pattern"]["panels"]
+        ):
+            return gid, row.front_png, from_spec(row.specification)
+    raise RuntimeError("no test-split garment with a bottom among the first attempts")
+
+
+def run_model_demo(
+    out: Path, echo: Callable[[str], None] = print, model=None
+) -> dict[str, Path] | None:
+    """With the shipped model (or ``model``): a garment from a sentence, one from a
+    picture of a test-split garment made here, and the first edited by an
+    instruction. None (and a note) when no model is there."""
+    from aipparel.model.pipeline import (
+        GenerateError,
+        generate,
+        load_model,
+        model_path,
+        write_outputs,
+    )
+
+    try:
+        m = load_model(model)
+    except GenerateError as err:
+        echo(f"no trained model ({err}); train one with `aipparel train configs/default_cpu.yaml`")
+        return None
+    out = Path(out)
+    written: dict[str, Path] = {}
+    echo(f"generating with {model_path(model)}")
+    echo(f"from a sentence: {DEMO_TEXT!r}")
+    (first,) = generate(DEMO_TEXT, model=m)
+    written.update({f"text_{k}": v for k, v in write_outputs(first, out, "from_text").items()})
+    gid, png, truth = test_split_picture()
+    picture = out / "demo_picture.png"
+    picture.write_bytes(png)
+    echo(f"from a picture of test-split garment {gid} ({picture})")
+    (second,) = generate(image=picture, model=m)
+    written.update({f"image_{k}": v for k, v in write_outputs(second, out, "from_picture").items()})
+    echo(f"editing the first: {DEMO_EDIT!r}")
+    (third,) = generate(pattern=first.pattern, instruction=DEMO_EDIT, model=m)
+    written.update({f"edit_{k}": v for k, v in write_outputs(third, out, "edited").items()})
+    for r, what in ((first, "from text"), (second, "from the picture"), (third, "edited")):
+        echo(f"  {what}: {len(r.pattern.panels)} panels, {'valid' if r.valid else 'INVALID'}")
     return written
