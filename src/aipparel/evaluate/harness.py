@@ -38,7 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from aipparel.data.dataset import GarmentSample, read_dataset
-from aipparel.evaluate.io import evaluate_sources
+from aipparel.evaluate.io import evaluate_sources, format_value
 from aipparel.evaluate.metrics import SampleMetrics, summarize
 from aipparel.model.tasks import (
     IMAGE_TASKS,
@@ -540,16 +540,6 @@ _COLUMNS = (  # key, label, kind
 )
 
 
-def _fmt(v, kind: str) -> str:
-    if v is None:
-        return "-"
-    if kind == "%":
-        return f"{100 * v:.1f}"
-    if kind == "q":
-        return f"{v:.3f}"
-    return f"{v:.2f}"
-
-
 def report_markdown(result: dict) -> str:
     """The figures as Markdown: one table per protocol, a row per task, then the
     breakdowns by garment type and edit family (project protocol)."""
@@ -567,7 +557,7 @@ def report_markdown(result: dict) -> str:
         lines += [head, "|" + "---|" * (len(_COLUMNS) + 4)]
         for task, f in done.items():
             m = f[protocol]["metrics"]
-            cells = " | ".join(_fmt(m.get(k), kind) for k, _, kind in _COLUMNS)
+            cells = " | ".join(format_value(m.get(k), kind) for k, _, kind in _COLUMNS)
             lines.append(
                 f"| {task} | {f['samples']} | {cells} | {100 * f['decodable']:.1f} | "
                 f"{f['seconds_per_garment']:.3f} |"
@@ -583,8 +573,8 @@ def report_markdown(result: dict) -> str:
             for name, g in groups.items():
                 m = g["metrics"]
                 lines.append(
-                    f"| {name} | {g['counts']['samples']} | {_fmt(m['accuracy'], '%')} | "
-                    f"{_fmt(m['panel_l2'], 'cm')} | {_fmt(m['stitch_acc'], '%')} |"
+                    f"| {name} | {g['counts']['samples']} | {format_value(m['accuracy'], '%')} | "
+                    f"{format_value(m['panel_l2'], 'cm')} | {format_value(m['stitch_acc'], '%')} |"
                 )
             lines.append("")
     pr = result.get("prompts")

@@ -204,7 +204,8 @@ _ROWS = (  # key, label, kind
 )
 
 
-def _fmt(value: float | None, kind: str) -> str:
+def format_value(value: float | None, kind: str) -> str:
+    """A metric as the tables print it: percent, cm or a quaternion distance."""
     if value is None:
         return "-"
     if kind == "%":
@@ -231,7 +232,7 @@ def format_table(report_: dict) -> str:
     ]
     m, c = report_["metrics"], report_["counts"]
     for key, label, kind in _ROWS:
-        lines.append(f"{label:<28}{_fmt(m[key], kind):>8}{c.get(key, n):>9}")
+        lines.append(f"{label:<28}{format_value(m[key], kind):>8}{c.get(key, n):>9}")
     excl = c["panel_l2_excluded_pairs"]
     if excl:
         lines.append(
@@ -251,10 +252,10 @@ def format_table(report_: dict) -> str:
         for name, g in groups.items():
             gm = g["metrics"]
             lines.append(
-                f"{name:<{width}}{g['counts']['samples']:>6}{_fmt(gm['accuracy'], '%'):>7}"
-                f"{_fmt(gm['panel_acc'], '%'):>8}{_fmt(gm['edge_acc'], '%'):>7}"
-                f"{_fmt(gm['panel_l2'], 'cm'):>9}{_fmt(gm['rot_l2'], 'q'):>7}"
-                f"{_fmt(gm['transl_l2'], 'cm'):>9}{_fmt(gm['stitch_acc'], '%'):>8}"
+                f"{name:<{width}}{g['counts']['samples']:>6}{format_value(gm['accuracy'], '%'):>7}"
+                f"{format_value(gm['panel_acc'], '%'):>8}{format_value(gm['edge_acc'], '%'):>7}"
+                f"{format_value(gm['panel_l2'], 'cm'):>9}{format_value(gm['rot_l2'], 'q'):>7}"
+                f"{format_value(gm['transl_l2'], 'cm'):>9}{format_value(gm['stitch_acc'], '%'):>8}"
             )
     lines.append("")
     lines.append(
