@@ -2,7 +2,9 @@
 
 Constrained sampling from an untrained model (the speed does not depend on the
 weights), 300 new tokens at most per garment, which is about the length of a
-GarmentCode pattern. Prints seconds per garment at batch 1 with and without the
+GarmentCode pattern; or, with ``--model DIR``, greedy decoding with a trained
+model (its sentence encoder included) on 16 descriptions until each pattern
+ends (``--tokens`` is then the budget, 1500 by default). Prints seconds per garment at batch 1 with and without the
 KV cache and garments per second at batch 1 and 16; the last line is one JSON
 object.
 
@@ -28,21 +30,44 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--hidden", type=int, default=256)
     ap.add_argument("--layers", type=int, default=4)
+    ap.add_argument("--model", help="a trained model folder (default: an untrained model)")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
-    tok = PatternTokenizer(build_text_tokenizer())
-    model = build_model(tok, hidden=args.hidden, layers=args.layers, heads=4).eval()
     rng = np.random.default_rng(0)
-    prompts = [
-        build_prompt(tok, "text", description=f"a flared skirt number {k}", rng=rng)
-        for k in range(16)
-    ]
+    if args.model:
+        from aipparel.model import AIpparelModel
+
+        model = AIpparelModel.from_pretrained(args.model)
+        tok = model.tokenizer
+        args.tokens = args.tokens if args.tokens != 300 else 1500
+        kinds = ["flared skirt", "fitted top with short sleeves", "sleeveless dress", "trousers"]
+        texts = [f"a {kinds[k % 4]}, variant {k}" for k in range(16)]
+        prompts = [
+            build_prompt(tok, "text", description=t, rng=rng, text_tokens=model.text_token_count(t))
+            for t in texts
+        ]
+        temperature = 0.0
+        args.hidden = model.config.hidden_size
+        args.layers = model.backbone.config.num_hidden_layers
+    else:
+        tok = PatternTokenizer(build_text_tokenizer())
+        model = build_model(tok, hidden=args.hidden, layers=args.layers, heads=4)
+        texts = [f"a flared skirt number {k}" for k in range(16)]
+        prompts = [build_prompt(tok, "text", description=t, rng=rng) for t in texts]
+        temperature = 1.0
+    model.eval()
+    index = {id(p): t for p, t in zip(prompts, texts, strict=True)}
 
     def run(batch, use_cache=True):
         t = time.perf_counter()
         out = model.generate(
-            batch, max_new_tokens=args.tokens, temperature=1.0, seed=1, use_cache=use_cache
+            batch,
+            max_new_tokens=args.tokens,
+            temperature=temperature,
+            seed=1,
+            use_cache=use_cache,
+            texts=[index[id(p)] for p in batch] if model.text_tower is not None else None,
         )
         dt = time.perf_counter() - t
         n_tokens = sum(len(r.ids) for r in out)
