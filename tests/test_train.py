@@ -221,3 +221,24 @@ def test_validation_loss_and_drawn_samples(built, tmp_path) -> None:
     with Image.open(out / "samples" / "step-4.png") as sheet:
         assert sheet.width == 2 * 320 and sheet.height > 2 * 320
         assert len(np.unique(np.asarray(sheet.convert("L")))) > 10  # drawn, not blank
+
+
+def test_a_run_can_start_from_a_saved_model(built, tmp_path) -> None:
+    import torch
+
+    from aipparel.model import AIpparelModel
+    from aipparel.train.loop import build_for
+
+    first = train(cfg(built, tmp_path / "first", "optim.max_steps=2"))
+    saved = first.out_dir / "final"
+    warm = cfg(built, tmp_path / "second", "optim.max_steps=2", f"model.init_from={saved}")
+    model, _ = build_for(warm)
+    want = AIpparelModel.from_pretrained(saved).state_dict()
+    got = model.state_dict()
+    assert set(got) == set(want) and all(torch.equal(got[k], want[k]) for k in want)
+    second = train(warm)
+    # the warm start begins where the first run ended, below a fresh start's first loss
+    assert second.losses[0] < first.losses[0]
+    bad = cfg(built, tmp_path / "third", f"model.init_from={tmp_path}")
+    with pytest.raises(ValueError, match="not a saved AIpparel model"):
+        build_for(bad)

@@ -112,6 +112,7 @@ class SmallModel(_Section):
 
 class ModelConfig(_Section):
     backbone: str = "small_llama"  # or the path of a local HF causal-LM / LLaVA folder
+    init_from: str | None = None  # a saved AIpparel model to start from (its own architecture)
     small: SmallModel = Field(default_factory=SmallModel)
     text_encoder: Literal["all-minilm-l6-v2"] | None = None  # frozen sentence encoder (PyPI)
     text_max_tokens: int = Field(64, ge=4, le=512)

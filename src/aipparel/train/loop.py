@@ -64,14 +64,22 @@ class TrainResult:
 
 
 def build_for(cfg: TrainConfig):
-    """(model, pattern tokenizer) for a configuration (the small Llama, or a local
-    Hugging Face causal-LM folder)."""
+    """(model, pattern tokenizer) for a configuration (the small Llama, a local
+    Hugging Face causal-LM folder, or a saved AIpparel model to continue from:
+    ``model.init_from``, whose architecture then overrides ``model``)."""
     from aipparel.model import AIpparelConfig, AIpparelModel, add_image_token, add_text_token
     from aipparel.model.model import small_llama
     from aipparel.model.prompts import IMAGE_TOKEN
     from aipparel.tokenizer import PatternTokenizer, build_text_tokenizer
 
     m = cfg.model
+    if m.init_from:  # a warm start: the saved model, its tokenizer and towers as they are
+        path = Path(m.init_from)
+        if not (path / "aipparel_config.json").exists():
+            raise ValueError(f"model.init_from: {path} is not a saved AIpparel model")
+        model = AIpparelModel.from_pretrained(path)
+        model.config.regression_weight = cfg.optim.regression_weight
+        return model, model.tokenizer
     image = m.image_encoder is not None
     if m.backbone == "small_llama":
         text = build_text_tokenizer()
@@ -180,13 +188,10 @@ def _git_commit() -> str | None:
         return None
 
 
-def _feature_cache(cfg: TrainConfig, text: bool = False) -> Path:
-    """Where a frozen encoder's features are kept: a folder per encoder under
-    ``data.feature_cache``, or under ``.features`` beside the first dataset."""
-    if text:
-        name = f"{cfg.model.text_encoder}-{cfg.model.text_max_tokens}"
-    else:
-        name = f"{cfg.model.image_encoder}-{cfg.model.image_size}"
+def _feature_cache(cfg: TrainConfig, name: str) -> Path:
+    """Where a frozen encoder's features are kept: ``name`` (the encoder and its
+    input size) under ``data.feature_cache``, or under ``.features`` beside the
+    first dataset."""
     root = Path(cfg.data.feature_cache) if cfg.data.feature_cache else None
     return (root or Path(cfg.data.shards[0]) / ".features") / name
 
@@ -200,8 +205,10 @@ def _checkpoints(out: Path) -> list[tuple[int, Path]]:
 
 
 def _data(cfg: TrainConfig, model, tok, split: str, quiet: bool) -> TrainingData:
-    """The samples of one split, shaped for ``model``."""
+    """The samples of one split, shaped for ``model`` (its encoders and sizes)."""
+    mc = model.config
     vision = getattr(model, "vision", None)
+    text = getattr(model, "text_tower", None)
     with warnings.catch_warnings():
         if quiet:
             warnings.simplefilter("ignore")
@@ -211,15 +218,19 @@ def _data(cfg: TrainConfig, model, tok, split: str, quiet: bool) -> TrainingData
             cfg.data.task_mix,
             split=split,
             seed=cfg.optim.seed,
-            n_image_tokens=model.config.n_image_tokens,
-            image_size=cfg.model.image_size,
+            n_image_tokens=mc.n_image_tokens,
+            image_size=mc.image_size,
             max_length=cfg.data.max_length,
             bucket=cfg.data.bucket,
             features=vision,
-            cache=_feature_cache(cfg) if vision is not None else None,
-            encoder=str(cfg.model.image_encoder),
-            text_encoder=getattr(model, "text_tower", None),
-            text_cache=_feature_cache(cfg, text=True),
+            cache=None
+            if vision is None
+            else _feature_cache(cfg, f"{mc.image_encoder}-{mc.image_size}"),
+            encoder=str(mc.image_encoder),
+            text_encoder=text,
+            text_cache=None
+            if text is None
+            else _feature_cache(cfg, f"{mc.text_encoder}-{mc.text_max_tokens}"),
             skip_flagged=cfg.data.skip_flagged,
         )
 
