@@ -590,3 +590,35 @@ def report_markdown(result: dict) -> str:
     if skipped:
         lines += ["Not run: " + "; ".join(f"{t} ({why})" for t, why in skipped.items()), ""]
     return "\n".join(lines)
+
+
+def compare_markdown(reports: Sequence[dict], protocol: str = "paper") -> str:
+    """Several predictors' reports side by side: one table, a row per (task,
+    predictor), under one protocol."""
+    keys = (
+        "panel_acc",
+        "edge_acc",
+        "accuracy",
+        "panel_l2",
+        "rot_l2",
+        "transl_l2",
+        "stitch_acc",
+        "validity",
+    )
+    labels = {k: label for k, label, _ in _COLUMNS}
+    kinds = {k: kind for k, _, kind in _COLUMNS}
+    lines = [
+        "| task | predictor | n | " + " | ".join(labels[k] for k in keys) + " | decodable |",
+        "|" + "---|" * (len(keys) + 4),
+    ]
+    for task in TASKS:
+        for rep in reports:
+            f = rep["tasks"].get(task)
+            if not f or "skipped" in f:
+                continue
+            m = f[protocol]["metrics"]
+            cells = " | ".join(format_value(m.get(k), kinds[k]) for k in keys)
+            lines.append(
+                f"| {task} | {rep['predictor']} | {f['samples']} | {cells} | {100 * f['decodable']:.1f} |"
+            )
+    return "\n".join(lines) + "\n"
