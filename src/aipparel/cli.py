@@ -557,7 +557,9 @@ def evaluate_model_command(
             if model is None:
                 _fail("--prompts needs a model (the baselines answer dataset samples)")
             say(f"scoring the prompts of {prompts}")
-            extra["prompts"] = score_prompts(loaded, prompts, out / "prompts", seed=seed)
+            extra["prompts"] = score_prompts(
+                loaded, prompts, out / "prompts", seed=seed, max_new_tokens=max_new_tokens
+            )
         result = H.evaluate_model(
             predictor, data, out, split=split, tasks=tasks, limit=limit,
             chunk=batch_size, progress=progress, label=label, extra=extra,
