@@ -540,7 +540,7 @@ def evaluate_model_command(
                 predictor = H.MeanGarment(train_rows)
             else:
                 predictor = H.RetrievalBaseline(
-                    train_rows, cache=data / ".features" / "retrieval", index_limit=index_limit,
+                    train_rows, cache=data / ".features", index_limit=index_limit,
                     progress=say,
                 )  # fmt: skip
         last = {}

@@ -268,14 +268,16 @@ class RetrievalBaseline:
 
     # ---------------------------------------------------------------- embeddings
     def _texts(self, texts: Sequence[str]) -> np.ndarray:
-        """Unit sentence embeddings (MiniLM's mean of token states), cached."""
+        """Unit sentence embeddings (the mean of MiniLM's token states, at most 96
+        tokens), kept where the trainer keeps its text states, so that both share
+        them."""
         from aipparel.model.tasks import text_cache
-        from aipparel.model.text_encoder import FrozenMiniLM
+        from aipparel.model.text_encoder import NAME, FrozenMiniLM
 
         if self._text_encoder is None:
-            self._text_encoder = FrozenMiniLM(max_tokens=128)
+            self._text_encoder = FrozenMiniLM(max_tokens=96)
         enc = self._text_encoder
-        cache = text_cache(None if self.cache is None else self.cache / "minilm-128", enc)
+        cache = text_cache(None if self.cache is None else self.cache / f"{NAME}-96", enc)
 
         def compute(missing: list[int]) -> list[np.ndarray]:
             out = []
@@ -290,28 +292,28 @@ class RetrievalBaseline:
         return v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-9)
 
     def _images(self, pngs: Sequence[bytes]) -> np.ndarray:
-        """Unit pooled EfficientNet-Lite0 features of pictures at 256 px, cached."""
+        """Unit EfficientNet-Lite0 features of pictures at 256 px, averaged over the
+        4 x 4 grid the model reads; kept where the trainer keeps them."""
         import torch
 
         from aipparel.model.tasks import image_cache
         from aipparel.model.vision import FrozenEfficientNet
 
         if self._image_encoder is None:
-            self._image_encoder = FrozenEfficientNet(pool=1)
+            self._image_encoder = FrozenEfficientNet(pool=2)
         net = self._image_encoder
-        cache = image_cache(
-            None if self.cache is None else self.cache / "efficientnet-pooled", "pooled", 256
-        )
+        name = "efficientnet-lite0"
+        cache = image_cache(None if self.cache is None else self.cache / f"{name}-256", name, 256)
 
         def compute(missing: list[int]) -> list[np.ndarray]:
             out = []
             for start in range(0, len(missing), 32):
                 part = [pngs[i] for i in missing[start : start + 32]]
                 with torch.no_grad():
-                    out.extend(net(pixels(part, 256)).mean(dim=1).numpy())
+                    out.extend(net(pixels(part, 256)).numpy())
             return out
 
-        v = np.stack(cache.get(list(pngs), compute)).astype(np.float32)
+        v = np.stack([a.mean(axis=0) for a in cache.get(list(pngs), compute)]).astype(np.float32)
         return v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-9)
 
     def _panel_names(self, patterns: Sequence[Pattern]) -> np.ndarray:

@@ -133,11 +133,11 @@ class FeatureCache:
                 if path.exists():
                     found[i] = np.load(path)
         missing = [i for i in range(len(inputs)) if i not in found]
-        if missing:
-            fresh = compute(missing)
-            if self.folder is not None:
-                self.folder.mkdir(parents=True, exist_ok=True)
-            for i, a in zip(missing, fresh, strict=True):
+        if missing and self.folder is not None:
+            self.folder.mkdir(parents=True, exist_ok=True)
+        for start in range(0, len(missing), 256):  # kept as they come: a stop loses little
+            part = missing[start : start + 256]
+            for i, a in zip(part, compute(part), strict=True):
                 a = np.asarray(a).astype(self.store_dtype)
                 found[i] = a
                 if self.folder is not None:
