@@ -3,13 +3,15 @@
 Both run in this process, one after the other, on the same threads:
 
 - **ours**: :func:`aipparel.train.loop.train` on a freshly built dataset (the
-  text and edit tasks; ``--images`` adds the image tasks with the frozen
-  encoder's cached features), the configuration ``configs/default_cpu.yaml``
+  text and edit tasks; ``--images`` adds the image tasks), the configuration
+  ``configs/default_cpu.yaml`` (its frozen sentence encoder included, its
+  cache of encoder outputs filled first, as every pass after the first finds it)
   with ``--hidden/--layers/--heads`` and ``--batch``: data pipeline, regression
   heads, positional embeddings, accelerate, logging and all;
 - **bare**: a ``LlamaForCausalLM`` of the same size and vocabulary trained by a
   plain PyTorch loop (AdamW, clipping, the same schedule) on random token ids
-  of our batches' mean padded shape: what the same backbone costs alone.
+  of our batches' padded shapes, step by step: what the same backbone costs
+  alone on the same sequence lengths.
 
 Tokens per second are our real (non-padding) tokens per second of training,
 measured from the end of the first ``--skip`` steps to the last (kernel
@@ -54,6 +56,7 @@ def ours(args, data: Path, out: Path) -> dict:
             f"model.small.heads={args.heads}",
             f"model.image_encoder={'efficientnet-lite0' if args.images else 'null'}",
             f"optim.batch_size={args.batch}",
+            f"data.bucket={args.bucket}",
             f"optim.max_steps={args.steps}",
             "optim.warmup_steps=5",
             "log.log_every=1",
@@ -61,22 +64,28 @@ def ours(args, data: Path, out: Path) -> dict:
             "log.val_batches=0",
         ],
     )
-    if args.images:  # fill the feature cache first: an epoch's later passes read it
-        from aipparel.train.loop import _data, build_for
+    # fill the frozen encoders' caches first (pictures and texts): every pass over
+    # the data after the first reads them, so the steady state is what is timed
+    from aipparel.train.loop import _data, build_for
 
-        model, tok = build_for(cfg)
-        d = _data(cfg, model, tok, "train", quiet=True)
-        for k in range(args.steps):
-            d.batch(k, args.batch)
+    model, tok = build_for(cfg)
+    d = _data(cfg, model, tok, "train", quiet=True)
+    for k in range(args.steps):
+        d.batch(k, args.batch)
+    del model, d
     train(cfg)
     rows = [json.loads(x) for x in (out / "metrics.jsonl").read_text().splitlines()]
     rows = [r for r in rows if r["kind"] == "train"]
     a, b = rows[args.skip - 1], rows[-1]
     padded = tokens = 0
-    for r in rows[args.skip :]:
-        tokens_r = r["tokens"] - rows[rows.index(r) - 1]["tokens"]
-        tokens += tokens_r
-        padded += tokens_r / (1.0 - r["padding_waste"]) if r["padding_waste"] < 1 else 0
+    lengths = []  # each step's padded row length, for the bare model to replay
+    for k, r in enumerate(rows):
+        tokens_r = r["tokens"] - (rows[k - 1]["tokens"] if k else 0)
+        padded_r = tokens_r / (1.0 - r["padding_waste"]) if r["padding_waste"] < 1 else 0
+        lengths.append(max(1, round(padded_r / args.batch)))
+        if k >= args.skip:
+            tokens += tokens_r
+            padded += padded_r
     seconds = b["elapsed_s"] - a["elapsed_s"]
     return {
         "tokens_per_s": (b["tokens"] - a["tokens"]) / seconds,
@@ -85,10 +94,11 @@ def ours(args, data: Path, out: Path) -> dict:
         "mean_padded_length": padded / (len(rows) - args.skip) / args.batch,
         "steps_timed": len(rows) - args.skip,
         "seconds": seconds,
+        "lengths": lengths,
     }
 
 
-def bare(args, vocab: int, length: int) -> dict:
+def bare(args, vocab: int, lengths: list[int]) -> dict:
     from transformers import LlamaConfig, LlamaForCausalLM, get_cosine_schedule_with_warmup
 
     torch.manual_seed(0)
@@ -99,7 +109,7 @@ def bare(args, vocab: int, length: int) -> dict:
         num_hidden_layers=args.layers,
         num_attention_heads=args.heads,
         num_key_value_heads=args.heads,
-        max_position_embeddings=max(2048, length),
+        max_position_embeddings=max(2048, *lengths),
         tie_word_embeddings=False,
     )
     model = LlamaForCausalLM(config).train()
@@ -107,7 +117,7 @@ def bare(args, vocab: int, length: int) -> dict:
     sched = get_cosine_schedule_with_warmup(opt, 5, args.steps)
     gen = torch.Generator().manual_seed(0)
     times = []
-    for _ in range(args.steps):
+    for length in lengths:  # the same shapes, step by step, as our run
         ids = torch.randint(0, vocab, (args.batch, length), generator=gen)
         t = time.perf_counter()
         loss = model(input_ids=ids, labels=ids).loss
@@ -119,7 +129,7 @@ def bare(args, vocab: int, length: int) -> dict:
         times.append(time.perf_counter() - t)
     seconds = sum(times[args.skip :])
     return {
-        "tokens_per_s": args.batch * length * (args.steps - args.skip) / seconds,
+        "tokens_per_s": args.batch * sum(lengths[args.skip :]) / seconds,
         "seconds": seconds,
     }
 
@@ -130,6 +140,7 @@ def main() -> None:
     ap.add_argument("--skip", type=int, default=5, help="first steps left out of the timing")
     ap.add_argument("--garments", type=int, default=80)
     ap.add_argument("--batch", type=int, default=16)
+    ap.add_argument("--bucket", type=int, default=8, help="data.bucket: candidates per batch slot")
     ap.add_argument("--hidden", type=int, default=256)
     ap.add_argument("--layers", type=int, default=4)
     ap.add_argument("--heads", type=int, default=4)
@@ -150,13 +161,13 @@ def main() -> None:
             build_dataset(data, num=args.garments, seed=0, edits_per_garment=1)
         print("training with aipparel train ...", file=sys.stderr)
         ours_r = ours(args, data, Path(tmp) / "run")
-        length = round(ours_r["mean_padded_length"])
-        vocab = len(build_text_tokenizer()) + (1 if args.images else 0)
-        print(f"training a bare Llama on {args.batch} x {length} tokens ...", file=sys.stderr)
-        bare_r = bare(args, vocab, length)
+        vocab = len(build_text_tokenizer()) + 2  # <image> and <text>
+        print(f"training a bare Llama on our {len(ours_r['lengths'])} batch shapes ...", file=sys.stderr)
+        bare_r = bare(args, vocab, ours_r["lengths"])
     result = {
         "model": f"{args.hidden}/{args.layers}/{args.heads}",
         "batch": args.batch,
+        "bucket": args.bucket,
         "threads": args.threads,
         "images": args.images,
         "ours_tokens_per_s": round(ours_r["tokens_per_s"], 1),
