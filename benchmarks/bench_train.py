@@ -162,7 +162,10 @@ def main() -> None:
         print("training with aipparel train ...", file=sys.stderr)
         ours_r = ours(args, data, Path(tmp) / "run")
         vocab = len(build_text_tokenizer()) + 2  # <image> and <text>
-        print(f"training a bare Llama on our {len(ours_r['lengths'])} batch shapes ...", file=sys.stderr)
+        print(
+            f"training a bare Llama on our {len(ours_r['lengths'])} batch shapes ...",
+            file=sys.stderr,
+        )
         bare_r = bare(args, vocab, ours_r["lengths"])
     result = {
         "model": f"{args.hidden}/{args.layers}/{args.heads}",
