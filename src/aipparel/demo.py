@@ -153,7 +153,7 @@ DEMO_TEXT = "A fitted sleeveless dress with a round neckline and a knee-length f
 DEMO_EDIT = "Make the skirt longer, down to the ankles."
 
 
-def test_split_picture(max_attempts: int = 400) -> tuple[str, bytes, Pattern]:
+def picture_of_a_test_garment(max_attempts: int = 400) -> tuple[str, bytes, Pattern]:
     """(id, front picture, pattern) of the first garment that ``aipparel data
     build --seed 0`` would put in its test split and that has a bottom (so that
     the picture shows a whole garment), made here from its design."""
@@ -206,7 +206,7 @@ def run_model_demo(
     echo(f"from a sentence: {DEMO_TEXT!r}")
     (first,) = generate(DEMO_TEXT, model=m)
     written.update({f"text_{k}": v for k, v in write_outputs(first, out, "from_text").items()})
-    gid, png, truth = test_split_picture()
+    gid, png, truth = picture_of_a_test_garment()
     picture = out / "demo_picture.png"
     picture.write_bytes(png)
     echo(f"from a picture of test-split garment {gid} ({picture})")
