@@ -113,17 +113,117 @@ def render(
         help="flat: panels laid out as cut; front/back: panels placed in 3D, projected",
     ),
     width: int = typer.Option(1200, "--width", help="PNG width in pixels", min=64, max=8000),
+    markings: bool = typer.Option(
+        False,
+        "--markings",
+        help="flat view: grain lines, notches, edge numbers (as validate reports them), piece names and cut counts",
+    ),
+    force: bool = typer.Option(
+        False, "--force", help="draw an invalid pattern with its faults in red instead of refusing it"
+    ),
 ) -> None:
     """Draw a pattern to SVG or PNG."""
     suffix = out.suffix.lower()
     if suffix not in (".svg", ".png"):
         _fail(f"{out}: unknown output format {suffix or '(none)'!r}; use .svg or .png")
-    pattern = _load_valid(spec)
+    faults = None
+    if force:
+        from aipparel.pattern.spec import load_pattern
+        from aipparel.pattern.validate import validate as run_validation
+
+        try:
+            pattern = load_pattern(spec, check=False)
+        except SpecError as err:
+            _fail(str(err))
+        faults = [f for f in run_validation(pattern) if f.severity == "error"]
+    else:
+        pattern = _load_valid(spec)
     from aipparel.pattern.render import render_file
 
     try:
         written = render_file(
-            pattern, out, view=view.value, names=names, stitches=stitches, width=width
+            pattern,
+            out,
+            view=view.value,
+            names=names,
+            stitches=stitches,
+            width=width,
+            markings=markings,
+            faults=faults,
+        )
+    except OSError as err:
+        _fail(f"{out}: cannot write: {err.strerror or err}")
+    except (ValueError, IndexError) as err:  # a pattern too broken to draw even with --force
+        _fail(f"{spec}: cannot draw: {err}", EXIT_INVALID)
+    note = f" ({len(faults)} faults drawn in red)" if faults else ""
+    typer.echo(f"wrote {written}{note}")
+
+
+class ExportFormat(StrEnum):
+    dxf = "dxf"
+    pdf = "pdf"
+    svg = "svg"
+    glb = "glb"
+    obj = "obj"
+
+
+class Paper(StrEnum):
+    a4 = "a4"
+    letter = "letter"
+    a0 = "a0"
+    plotter = "plotter"
+
+
+class Corners(StrEnum):
+    mitre = "mitre"
+    square = "square"
+
+
+@app.command()
+def export(
+    spec: Path = typer.Argument(..., help="GarmentCode specification JSON"),
+    to: ExportFormat = typer.Option(
+        None, "--to", help="dxf (AAMA/ASTM CAD), pdf (print at 1:1), svg (1:1), glb or obj (3D); default: the suffix of -o"
+    ),
+    out: Path = typer.Option(..., "-o", "--out", help="output file"),
+    seam_allowance: float = typer.Option(
+        1.0, "--seam-allowance", help="cm added outside the sew line for the cut line (0 for none)"
+    ),
+    corners: Corners = typer.Option(Corners.mitre, "--corners", help="seam allowance corners"),
+    paper: Paper = typer.Option(
+        Paper.a4, "--paper", help="pdf: a4 or letter tiles, a0 sheets, or one plotter sheet"
+    ),
+    body: str = typer.Option(
+        "mean_all", "--body", help="glb/obj: the body mesh beside the garment ('none' for no body)"
+    ),
+) -> None:
+    """Export a pattern for CAD (DXF), printing (PDF, SVG) or 3D (GLB, OBJ)."""
+    fmt = to.value if to is not None else out.suffix.lower().lstrip(".")
+    if fmt not in [f.value for f in ExportFormat]:
+        _fail(f"{out}: cannot tell the format from the suffix {out.suffix or '(none)'!r}; pass --to dxf|pdf|svg|glb|obj")
+    if not 0 <= seam_allowance <= 10:
+        _fail(f"--seam-allowance: {seam_allowance:g} cm is outside 0 to 10 cm")
+    pattern = _load_valid(spec)
+    mesh = None
+    if fmt in ("glb", "obj") and body.lower() != "none":
+        from aipparel.garments.body import BodyError, body_mesh
+
+        try:
+            mesh = body_mesh(body)
+        except BodyError as err:
+            _fail(f"--body: {err}")
+    from aipparel.pattern.export import export_pattern
+
+    try:
+        written = export_pattern(
+            pattern,
+            out,
+            to=fmt,
+            seam_allowance=seam_allowance,
+            corners=corners.value,
+            paper=paper.value,
+            body=mesh,
+            title=spec.name.removesuffix("_specification.json").removesuffix(".json"),
         )
     except OSError as err:
         _fail(f"{out}: cannot write: {err.strerror or err}")

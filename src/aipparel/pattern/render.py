@@ -128,8 +128,14 @@ def _in_plane_turn(pattern: Pattern, name: str, axes: np.ndarray) -> np.ndarray:
     return q
 
 
-def flat_layout(pattern: Pattern) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """name -> (2x2 linear map, 2D offset) taking panel-local cm to drawing cm."""
+def flat_layout(
+    pattern: Pattern, margin: float = 0.0
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """name -> (2x2 linear map, 2D offset) taking panel-local cm to drawing cm.
+
+    ``margin`` (cm) widens every panel before overlaps are resolved, so that an
+    outline drawn that far outside the panel (a seam allowance) stays clear of
+    its neighbours."""
     placed: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     groups: dict[str, list[str]] = {"front": [], "back": []}
     for name in pattern.ordered_panel_names():
@@ -150,7 +156,7 @@ def flat_layout(pattern: Pattern) -> dict[str, tuple[np.ndarray, np.ndarray]]:
             centre_view = axes @ to_world(panel, [centre_local])[0]
             offset = centre_view - q @ centre_local
             maps[name] = (q, offset)
-            polys[name] = shapely.Polygon(outline @ q.T + offset).buffer(0)
+            polys[name] = shapely.Polygon(outline @ q.T + offset).buffer(margin)
         _separate(names, polys, maps, pattern)
         lo = min(p.bounds[0] for p in polys.values())
         hi = max(p.bounds[2] for p in polys.values())
@@ -216,8 +222,20 @@ def _placed_outline(
 
 
 def build_scene(
-    pattern: Pattern, view: str = "flat", names: bool = False, stitches: bool = False
+    pattern: Pattern,
+    view: str = "flat",
+    names: bool = False,
+    stitches: bool = False,
+    markings: bool = False,
+    faults: list | None = None,
+    width: int = 1200,
 ) -> Scene:
+    """The drawing of ``pattern``. ``markings`` (flat view) adds what a pattern
+    maker marks on a piece (:mod:`aipparel.pattern.markings`): grain lines,
+    notches, edge numbers as ``validate`` reports them, piece names and cut
+    counts, with labels sized for a drawing ``width`` pixels wide. ``faults``
+    (validation findings) are drawn in red on the panels and edges they name,
+    with their messages listed below the drawing."""
     if view not in VIEWS:
         raise ValueError(f"view must be one of {', '.join(VIEWS)}, got {view!r}")
     scene = Scene()
@@ -260,7 +278,12 @@ def build_scene(
                 at = _label_spot(line, polys[side.panel], inset)
                 scene.labels.append(Label(at, str(k), 11.0, colour, box=True))
 
-    if names:
+    if markings and view == "flat":
+        _add_markings(scene, pattern, width)
+    if faults:
+        _add_faults(scene, pattern, transforms, faults, width)
+
+    if names and not (markings and view == "flat"):  # markings name the pieces already
         for name in draw_order:
             panel = pattern.panels[name]
             outline = transforms[name](panel_outline(panel, tolerance=0.2))
@@ -272,6 +295,82 @@ def build_scene(
                 at = tuple(float(c) for c in np.mean(outline, axis=0))
             scene.labels.append(Label(at, name, 12.0))
     return scene
+
+
+FAULT = "#d40000"
+GRAIN = "#1a1a1a"
+
+
+def _px_per_cm(scene: Scene, width: int) -> float:
+    x0, y0, x1, y1 = scene.bounds()
+    margin = max(16.0, width * 0.03)
+    return (width - 2 * margin) / max(x1 - x0, 1e-3)
+
+
+def _arrow_heads(line: np.ndarray, size: float) -> list[np.ndarray]:
+    a, b = line
+    d = b - a
+    n = np.linalg.norm(d)
+    if n == 0:
+        return []
+    d = d / n
+    p = np.array([-d[1], d[0]])
+    return [
+        np.array([b - d * size + p * size * 0.45, b, b - d * size - p * size * 0.45]),
+        np.array([a + d * size + p * size * 0.45, a, a + d * size - p * size * 0.45]),
+    ]
+
+
+def _add_markings(scene: Scene, pattern: Pattern, width: int) -> None:
+    from aipparel.pattern.markings import pieces
+
+    scale = _px_per_cm(scene, width)  # the pieces are laid out as this drawing's panels
+    height = 10.0 / scale  # labels about 10 px tall
+    for piece in pieces(pattern, label_height=height):
+        g = piece.grain
+        if np.ptp(g, axis=0).any():
+            scene.shapes.append(Shape(g, None, GRAIN, 1.2, closed=False))
+            for head in _arrow_heads(g, min(2.5, 0.2 * np.linalg.norm(g[1] - g[0]))):
+                scene.shapes.append(Shape(head, None, GRAIN, 1.2, closed=False))
+        for notch in piece.notches:
+            scene.shapes.append(Shape(notch.segment(), None, "#000000", 2.0, closed=False))
+        for lab in piece.labels:
+            size = {"name": 12.0, "count": 10.0, "edge": 8.5}.get(lab.kind, 10.0)
+            colour = "#555555" if lab.kind == "edge" else "#111111"
+            scene.labels.append(Label(lab.at, lab.text, size, colour))
+
+
+def _add_faults(scene: Scene, pattern: Pattern, transforms, faults, width: int) -> None:
+    """Red edges and outlines where findings point, and their messages below."""
+    errors = [f for f in faults if getattr(f, "severity", "error") == "error"] or list(faults)
+    for f in errors:
+        name, edge = getattr(f, "panel", None), getattr(f, "edge", None)
+        if name not in pattern.panels or name not in transforms:
+            continue
+        panel = pattern.panels[name]
+        try:
+            if edge is not None and 0 <= edge < len(panel.edges):
+                line = transforms[name](edge_polyline(panel, edge, tolerance=0.05))
+                scene.shapes.append(Shape(line, None, FAULT, 4.0, closed=False))
+                mid, _ = _polyline_midpoint(line)
+                scene.labels.append(Label((float(mid[0]), float(mid[1])), f.code, 10.0, FAULT, box=True))
+            else:
+                outline = transforms[name](panel_outline(panel, tolerance=0.1))
+                scene.shapes.append(Shape(outline, None, FAULT, 3.0))
+        except (ValueError, IndexError):  # a fault too broken to draw is still listed
+            continue
+    x0, y0, x1, y1 = scene.bounds()
+    scale = _px_per_cm(scene, width)
+    step = 16.0 / scale
+    for k, f in enumerate(errors[:12]):
+        text = str(f) if len(str(f)) <= 110 else str(f)[:107] + "..."
+        at = (x0 + 0.5 * (x1 - x0), y0 - (k + 1.5) * step)
+        scene.labels.append(Label(at, text, 11.0, FAULT))
+        scene.shapes.append(Shape(np.array([at, at]), None, "#ffffff", 0.0, closed=False))
+    if len(errors) > 12:
+        at = (x0 + 0.5 * (x1 - x0), y0 - 13.5 * step)
+        scene.labels.append(Label(at, f"... and {len(errors) - 12} more", 11.0, FAULT))
+        scene.shapes.append(Shape(np.array([at, at]), None, "#ffffff", 0.0, closed=False))
 
 
 def _label_spot(line: np.ndarray, poly: shapely.Polygon, inset: float) -> tuple[float, float]:
@@ -509,10 +608,12 @@ def render_file(
     names: bool = False,
     stitches: bool = False,
     width: int = 1200,
+    markings: bool = False,
+    faults: list | None = None,
 ) -> Path:
     """Render to ``path``; the format follows the suffix (.svg or .png)."""
     suffix = Path(path).suffix.lower()
     if suffix not in (".svg", ".png"):
         raise ValueError(f"{path}: unknown output format {suffix!r}; use .svg or .png")
-    scene = build_scene(pattern, view, names, stitches)
+    scene = build_scene(pattern, view, names, stitches, markings, faults, width)
     return write_svg(scene, path, width) if suffix == ".svg" else write_png(scene, path, width)
