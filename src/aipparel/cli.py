@@ -552,6 +552,31 @@ def generate_command(
         typer.echo(f"  also {shown} in {out}")
 
 
+@app.command("serve")
+def serve_command(
+    host: str = typer.Option("127.0.0.1", "--host", help="address to listen on"),
+    port: int = typer.Option(8000, "--port", help="port", min=1, max=65535),
+    model: Path | None = typer.Option(
+        None, "--model", help="model folder (default: the shipped one)"
+    ),
+) -> None:
+    """The web page and JSON API (http://HOST:PORT/, API docs at /docs)."""
+    import socket
+
+    if model is not None and not (model / "aipparel_config.json").is_file():
+        _fail(f"--model: {model}: not a saved AIpparel model (no aipparel_config.json)")
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as probe:
+        try:
+            probe.bind((host, port))
+        except OSError as err:
+            _fail(f"--host/--port: cannot listen on {host}:{port}: {err.strerror or err}")
+    from aipparel.app.server import serve
+
+    typer.echo(f"aipparel: serving on http://{host}:{port}/ (API docs at /docs); Ctrl-C stops")
+    serve(host, port, model)
+
+
 @app.command("evaluate-model")
 def evaluate_model_command(
     model: Path | None = typer.Argument(

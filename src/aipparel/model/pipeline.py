@@ -32,8 +32,11 @@ __all__ = [
     "DEFAULT_MODEL",
     "GenerateError",
     "Generation",
+    "Request",
     "generate",
     "load_model",
+    "prepare",
+    "run",
     "write_outputs",
 ]
 
@@ -128,7 +131,29 @@ def _task(text, image, occasion, pattern, instruction) -> str:
     )
 
 
-def generate(
+@dataclass
+class Request:
+    """One generation request, checked and turned into a prompt
+    (:func:`prepare`); :func:`run` generates a list of them in shared batches."""
+
+    task: str
+    prompt: object
+    words: str | None
+    png: bytes | None
+    num_samples: int
+    temperature: float
+    top_p: float
+    seed: int
+    max_new_tokens: int
+    shown: str
+
+    def batch_key(self) -> tuple:
+        """Requests with equal keys are generated in one batch."""
+        return (self.png is not None, self.words is not None, self.temperature, self.top_p,
+                self.seed, self.max_new_tokens)
+
+
+def prepare(
     text: str | None = None,
     *,
     image=None,
@@ -141,13 +166,13 @@ def generate(
     top_p: float = 1.0,
     seed: int = 0,
     max_new_tokens: int = 1500,
-) -> list[Generation]:
-    """Patterns for the inputs (see the module docstring), valid ones first."""
+) -> Request:
+    """Check the inputs (:class:`GenerateError` names the bad one) and build the
+    prompt for ``model`` (a loaded model, or a folder)."""
     from aipparel.model.prompts import build_prompt
-    from aipparel.model.tasks import IMAGE_TASKS, PROMPT_TASK, pixels
+    from aipparel.model.tasks import IMAGE_TASKS, PROMPT_TASK
     from aipparel.pattern.errors import SpecError
     from aipparel.pattern.spec import load_pattern
-    from aipparel.pattern.validate import is_valid, validate
 
     task = _task(text, image, occasion, pattern, instruction)
     if not isinstance(num_samples, int) or num_samples < 1:
@@ -163,11 +188,7 @@ def generate(
         except SpecError as err:
             raise GenerateError(str(err)) from None
     png = _png(image) if image is not None else None
-    m = (
-        model
-        if model is not None and not isinstance(model, (str, os.PathLike))
-        else load_model(model)
-    )
+    m = _model(model)
     if task in IMAGE_TASKS and m.config.n_image_tokens <= 0:
         raise GenerateError("image: this model takes no pictures")
     words = {
@@ -193,33 +214,87 @@ def generate(
         )
     except ValueError as err:  # an edit's source the tokenizer cannot encode
         raise GenerateError(f"pattern: {err}") from None
-    px = pixels([png] * num_samples, m.config.image_size) if n_img else None
-    got = m.generate(
-        [prompt] * num_samples,
-        max_new_tokens=max_new_tokens,
-        temperature=temperature,
-        top_p=top_p,
-        seed=seed,
-        pixel_values=px,
-        texts=[words] * num_samples if (m.text_tower is not None and words) else None,
-    )
     shown = m.tokenizer.text.decode(prompt.input_ids, skip_special_tokens=False)
     if words:
         shown = (
             shown.replace(m.config.text_token or "<text>", "")
             + f"\n[text read by the sentence encoder] {words}"
         )
-    out = []
-    for g in got:
-        findings = validate(g.pattern) if g.pattern.panels else []
-        valid = bool(g.pattern.panels) and is_valid(findings)
-        structural = [p for p in g.problems if getattr(p, "structural", True)]
-        out.append(
-            Generation(
-                g.pattern, task, valid, not structural, findings, list(g.problems), shown, seed
-            )
+    if m.text_tower is None:
+        words = None
+    return Request(task, prompt, words, png if n_img else None, num_samples, float(temperature),
+                   float(top_p), int(seed), int(max_new_tokens), shown)
+
+
+def _model(model):
+    if model is not None and not isinstance(model, (str, os.PathLike)):
+        return model
+    return load_model(model)
+
+
+def run(requests: list[Request], model=None) -> list[list[Generation]]:
+    """Generate every request, those with the same :meth:`Request.batch_key` in
+    one batch; per request its patterns, valid ones first."""
+    from aipparel.model.tasks import pixels
+    from aipparel.pattern.validate import is_valid, validate
+
+    m = _model(model)
+    results: list[list[Generation] | None] = [None] * len(requests)
+    groups: dict[tuple, list[int]] = {}
+    for i, r in enumerate(requests):
+        groups.setdefault(r.batch_key(), []).append(i)
+    for members in groups.values():
+        rows = [(i, k) for i in members for k in range(requests[i].num_samples)]
+        first = requests[members[0]]
+        px = None
+        if first.png is not None:
+            px = pixels([requests[i].png for i, _ in rows], m.config.image_size)
+        got = m.generate(
+            [requests[i].prompt for i, _ in rows],
+            max_new_tokens=first.max_new_tokens,
+            temperature=first.temperature,
+            top_p=first.top_p,
+            seed=first.seed,
+            pixel_values=px,
+            texts=[requests[i].words for i, _ in rows] if first.words is not None else None,
         )
-    return sorted(out, key=lambda r: not r.valid)  # stable: valid first, draw order kept
+        per: dict[int, list[Generation]] = {i: [] for i in members}
+        for (i, _), g in zip(rows, got, strict=True):
+            r = requests[i]
+            findings = validate(g.pattern) if g.pattern.panels else []
+            valid = bool(g.pattern.panels) and is_valid(findings)
+            structural = [p for p in g.problems if getattr(p, "structural", True)]
+            per[i].append(
+                Generation(g.pattern, r.task, valid, not structural, findings, list(g.problems),
+                           r.shown, r.seed)
+            )
+        for i in members:  # stable: valid first, draw order kept
+            results[i] = sorted(per[i], key=lambda r: not r.valid)
+    return results  # type: ignore[return-value]
+
+
+def generate(
+    text: str | None = None,
+    *,
+    image=None,
+    occasion: str | None = None,
+    pattern: Pattern | str | os.PathLike | dict | None = None,
+    instruction: str | None = None,
+    model=None,
+    num_samples: int = 1,
+    temperature: float | None = None,
+    top_p: float = 1.0,
+    seed: int = 0,
+    max_new_tokens: int = 1500,
+) -> list[Generation]:
+    """Patterns for the inputs (see the module docstring), valid ones first."""
+    m = _model(model)
+    request = prepare(
+        text, image=image, occasion=occasion, pattern=pattern, instruction=instruction, model=m,
+        num_samples=num_samples, temperature=temperature, top_p=top_p, seed=seed,
+        max_new_tokens=max_new_tokens,
+    )
+    return run([request], m)[0]
 
 
 def write_outputs(

@@ -348,17 +348,35 @@ def _text_box(at, text: str, height: float) -> shapely.Polygon:
 def _choose(candidates, text, height, occupied, inside) -> tuple[float, float]:
     """The first candidate whose text box is inside the piece and clear of what
     is already drawn there; else the one overlapping least."""
+    if not len(candidates):
+        return 0.0, 0.0
+    if inside is not None:
+        shapely.prepare(inside)
+    for o in occupied:
+        shapely.prepare(o)
+    bounds = np.array([o.bounds for o in occupied]).reshape(-1, 4)
+    w = 0.6 * height * max(len(text), 1)
+    boxes = []
+    for at in candidates:  # first pass: cheap predicates only
+        x, y = float(at[0]), float(at[1])
+        x0, y0, x1, y1 = x - w / 2, y - height / 2, x + w / 2, y + height / 2
+        near = np.flatnonzero(
+            (bounds[:, 0] < x1) & (bounds[:, 2] > x0) & (bounds[:, 1] < y1) & (bounds[:, 3] > y0)
+        )
+        box = shapely.box(x0, y0, x1, y1)
+        hits = [i for i in near if occupied[i].intersects(box)]
+        fits = inside is None or inside.contains(box)
+        if fits and not hits:
+            return x, y
+        boxes.append(((x, y), box, hits, fits))
     best, best_cost = None, None
-    for at in candidates:
-        box = _text_box(at, text, height)
-        overlap = sum(box.intersection(o).area for o in occupied)
-        outside = box.difference(inside).area if inside is not None else 0.0
-        cost = overlap + outside
-        if cost <= 1e-9:
-            return float(at[0]), float(at[1])
+    for at, box, hits, fits in boxes[:60]:  # nothing is free: the least overlap
+        cost = sum(box.intersection(occupied[i]).area for i in hits)
+        if not fits:
+            cost += box.difference(inside).area
         if best_cost is None or cost < best_cost:
             best, best_cost = at, cost
-    return float(best[0]), float(best[1])
+    return best
 
 
 def _interior_grid(poly: shapely.Polygon, centre: np.ndarray, step: float) -> list[np.ndarray]:
@@ -410,10 +428,11 @@ def place_labels(
         occupied.append(_text_box(at, text, h))
     # edge numbers: just inside each edge, at its middle first
     eh = 0.8 * height
+    outer = poly.buffer(0.05 * height)
     for i, line in enumerate(piece.edges):
         text = f"e{i}"
-        cands = []
-        for t in (0.5, 0.35, 0.65, 0.2, 0.8):
+        cands, outside = [], []
+        for t in (0.5, 0.35, 0.65, 0.2, 0.8, 0.1, 0.9):
             p, tangent = _at_fraction(line, t)
             norm = np.linalg.norm(tangent)
             if norm == 0:
@@ -424,7 +443,17 @@ def place_labels(
                 inward = -inward
             for depth in (0.9, 1.6, 2.4):
                 cands.append(p + inward * depth * eh)
+            outside += [p - inward * depth * eh for depth in (0.9, 1.6)]
+        if not cands:
+            cands = [line[0]]
         at = _choose(cands, text, eh, occupied, inside)
+        box = _text_box(at, text, eh)
+        if outside and (box.difference(inside).area > 1e-9 or any(box.intersection(o).area > 1e-9 for o in occupied)):
+            # no room inside: just outside the edge, clear of this and other pieces
+            alt = _choose(outside, text, eh, occupied + [outer], None)
+            alt_box = _text_box(alt, text, eh)
+            if not any(alt_box.intersection(o).area > 1e-9 for o in occupied + [outer]):
+                at = alt
         labels.append(PlacedLabel(at, text, eh, "edge"))
         occupied.append(_text_box(at, text, eh))
     return labels

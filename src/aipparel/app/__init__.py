@@ -1,0 +1,1 @@
+"""The web app: ``aipparel serve`` (FastAPI), its page and JSON API."""
