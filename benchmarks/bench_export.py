@@ -34,6 +34,7 @@ def main() -> None:
     ap.add_argument("--generated", type=int, default=50)
     ap.add_argument("--seed", type=int, default=2025)
     ap.add_argument("--out", type=Path, default=None, help="keep the exports here")
+    ap.add_argument("--formats", default="dxf,svg,pdf,glb,obj", help="comma-separated subset")
     args = ap.parse_args()
     one_core()
     garments = []
@@ -53,7 +54,7 @@ def main() -> None:
         for allowance in (0.0, 1.0):
             marked = pieces(pattern, allowance)
             tag = f"{name}_sa{allowance:g}"
-            for fmt in ("dxf", "svg", "pdf", "glb", "obj"):
+            for fmt in args.formats.split(","):
                 if fmt in ("glb", "obj") and allowance:
                     continue  # 3D has no seam allowance
                 t = time.perf_counter()
@@ -88,7 +89,9 @@ def main() -> None:
         "garments": len(garments),
         "failures": failures,
         "worst": worst,
-        "pdf_pages_a4": {"min": min(pages), "median": sorted(pages)[len(pages) // 2], "max": max(pages)},
+        "pdf_pages_a4": {"min": min(pages), "median": sorted(pages)[len(pages) // 2], "max": max(pages)}
+        if pages
+        else None,
         "seconds_per_export": {k: round(sum(v) / len(v), 3) for k, v in seconds.items()},
         "out": str(out),
     }

@@ -66,7 +66,7 @@ def pattern_scene(pattern: Pattern, body=None):
     order = pattern.ordered_panel_names()
     for k, name in enumerate(order):
         panel = pattern.panels[name]
-        v2, f = triangulate(panel_outline(panel, tolerance=0.1))
+        v2, f = triangulate(panel_outline(panel, tolerance=0.02))
         if not len(f):
             continue
         v3 = to_world(panel, v2) * METRES
