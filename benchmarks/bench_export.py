@@ -40,14 +40,22 @@ def main() -> None:
     garments = []
     examples = args.reference / "garmentcode" / "examples"
     if examples.is_dir():
-        garments += [(p.name.removesuffix("_specification.json"), load_pattern(p)) for p in sorted(examples.glob("*.json"))]
+        garments += [
+            (p.name.removesuffix("_specification.json"), load_pattern(p))
+            for p in sorted(examples.glob("*.json"))
+        ]
     else:
         print(f"note: {examples} not found; generated garments only", file=sys.stderr)
     garments += [(g.id, g.pattern) for g in generate(args.generated, seed=args.seed)]
     body = body_mesh()
     out = args.out or Path(tempfile.mkdtemp(prefix="bench_export_"))
-    worst = {"dxf_sew_cm": 0.0, "dxf_cut_cm": 0.0, "svg_sew_cm": 0.0, "pdf_square_cm": 0.0,
-             "mesh_area": 0.0}
+    worst = {
+        "dxf_sew_cm": 0.0,
+        "dxf_cut_cm": 0.0,
+        "svg_sew_cm": 0.0,
+        "pdf_square_cm": 0.0,
+        "mesh_area": 0.0,
+    }
     seconds: dict[str, list[float]] = {}
     failures, pages = [], []
     for name, pattern in garments:
@@ -58,18 +66,30 @@ def main() -> None:
                 if fmt in ("glb", "obj") and allowance:
                     continue  # 3D has no seam allowance
                 t = time.perf_counter()
-                path = export_pattern(pattern, out / f"{tag}.{fmt}", seam_allowance=allowance,
-                                      body=body if fmt in ("glb", "obj") else None)
+                path = export_pattern(
+                    pattern,
+                    out / f"{tag}.{fmt}",
+                    seam_allowance=allowance,
+                    body=body if fmt in ("glb", "obj") else None,
+                )
                 seconds.setdefault(fmt, []).append(time.perf_counter() - t)
                 if fmt == "dxf":
                     r = verify.check_dxf(pattern, marked, path, allowance)
                     worst["dxf_sew_cm"] = max(worst["dxf_sew_cm"], r["sew_deviation_cm"])
                     worst["dxf_cut_cm"] = max(worst["dxf_cut_cm"], r["cut_allowance_error_cm"])
-                    ok = not r["missing"] and r["sew_deviation_cm"] <= TOL and r["cut_allowance_error_cm"] <= TOL
+                    ok = (
+                        not r["missing"]
+                        and r["sew_deviation_cm"] <= TOL
+                        and r["cut_allowance_error_cm"] <= TOL
+                    )
                 elif fmt == "svg":
                     r = verify.check_svg(pattern, marked, path)
                     worst["svg_sew_cm"] = max(worst["svg_sew_cm"], r["sew_deviation_cm"])
-                    ok = not r["missing"] and r["sew_deviation_cm"] <= TOL and abs(r["mm_per_unit"] - 10) < 1e-3
+                    ok = (
+                        not r["missing"]
+                        and r["sew_deviation_cm"] <= TOL
+                        and abs(r["mm_per_unit"] - 10) < 1e-3
+                    )
                 elif fmt == "pdf":
                     r = verify.check_pdf(path)
                     sq = r["test_square_cm"]
@@ -83,13 +103,19 @@ def main() -> None:
                     worst["mesh_area"] = max(worst["mesh_area"], r["max_area_error"])
                     ok = not r["missing"] and r["body"] and r["max_area_error"] < 0.01
                 if not ok:
-                    failures.append({"garment": name, "format": fmt, "allowance": allowance, "figures": r})
+                    failures.append(
+                        {"garment": name, "format": fmt, "allowance": allowance, "figures": r}
+                    )
         print(f"{name}: {len(pattern.panels)} panels, failures so far {len(failures)}", flush=True)
     figures = {
         "garments": len(garments),
         "failures": failures,
         "worst": worst,
-        "pdf_pages_a4": {"min": min(pages), "median": sorted(pages)[len(pages) // 2], "max": max(pages)}
+        "pdf_pages_a4": {
+            "min": min(pages),
+            "median": sorted(pages)[len(pages) // 2],
+            "max": max(pages),
+        }
         if pages
         else None,
         "seconds_per_export": {k: round(sum(v) / len(v), 3) for k, v in seconds.items()},

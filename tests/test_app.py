@@ -56,7 +56,11 @@ def test_health_and_docs(client) -> None:
     r = client.get("/health")
     assert r.status_code == 200 and r.json()["status"] == "ok"
     assert client.get("/openapi.json").json()["paths"].keys() >= {
-        "/v1/generate", "/v1/validate", "/v1/render", "/v1/export", "/health"
+        "/v1/generate",
+        "/v1/validate",
+        "/v1/render",
+        "/v1/export",
+        "/health",
     }
     page = client.get("/")
     assert page.status_code == 200 and 'id="drop"' in page.text and "Generate" in page.text
@@ -96,14 +100,26 @@ def test_bad_input_is_4xx_naming_the_field(client, garment) -> None:
         (client.post("/v1/generate", data={"instruction": "shorter"}), 422, "instruction"),
         (client.post("/v1/generate", data={"text": "x", "num_samples": "99"}), 422, "num_samples"),
         (client.post("/v1/generate", data={"text": "x", "num_samples": "two"}), 422, "num_samples"),
-        (client.post("/v1/generate", data={"instruction": "x", "pattern_json": "{"}), 400, "pattern"),
-        (client.post("/v1/generate", files={"image": ("x.png", b"not a picture", "image/png")}), 422, "image"),
+        (
+            client.post("/v1/generate", data={"instruction": "x", "pattern_json": "{"}),
+            400,
+            "pattern",
+        ),
+        (
+            client.post("/v1/generate", files={"image": ("x.png", b"not a picture", "image/png")}),
+            422,
+            "image",
+        ),
         (client.post("/v1/validate", content=b"{not json"), 400, "body"),
         (client.post("/v1/validate", json=broken), 422, "pattern"),
         (client.post("/v1/render", json={"pattern": spec, "view": "side"}), 422, "view"),
         (client.post("/v1/render", json={"nothing": 1}), 422, "pattern"),
         (client.post("/v1/export", json={"pattern": spec, "to": "doc"}), 422, "to"),
-        (client.post("/v1/export", json={"pattern": spec, "seam_allowance": -2}), 422, "seam_allowance"),
+        (
+            client.post("/v1/export", json={"pattern": spec, "seam_allowance": -2}),
+            422,
+            "seam_allowance",
+        ),
     ]
     for r, status, field in cases:
         assert r.status_code == status, r.text
@@ -119,7 +135,9 @@ def test_size_limits_answer_413(client) -> None:
     buf = io.BytesIO()
     Image.new("1", (side * 2, side)).save(buf, format="PNG")
     r = client.post("/v1/generate", files={"image": ("big.png", buf.getvalue(), "image/png")})
-    assert r.status_code == 413 and r.json()["field"] == "image" and "megapixels" in r.json()["error"]
+    assert (
+        r.status_code == 413 and r.json()["field"] == "image" and "megapixels" in r.json()["error"]
+    )
 
 
 def test_requests_arriving_together_share_batches(garment) -> None:
@@ -129,7 +147,9 @@ def test_requests_arriving_together_share_batches(garment) -> None:
     async def go():
         transport = httpx.ASGITransport(app=app)
         async with httpx.AsyncClient(transport=transport, base_url="http://t") as c:
-            rs = await asyncio.gather(*[c.post("/v1/generate", data={"text": f"tee {k}"}) for k in range(6)])
+            rs = await asyncio.gather(
+                *[c.post("/v1/generate", data={"text": f"tee {k}"}) for k in range(6)]
+            )
         return rs
 
     rs = asyncio.run(go())
@@ -140,7 +160,13 @@ def test_requests_arriving_together_share_batches(garment) -> None:
 def test_a_real_tiny_model_through_the_api(tmp_path) -> None:
     import torch
 
-    from aipparel.model import AIpparelConfig, AIpparelModel, add_image_token, add_text_token, small_llama
+    from aipparel.model import (
+        AIpparelConfig,
+        AIpparelModel,
+        add_image_token,
+        add_text_token,
+        small_llama,
+    )
     from aipparel.tokenizer import PatternTokenizer, build_text_tokenizer
 
     text = build_text_tokenizer()
@@ -150,15 +176,18 @@ def test_a_real_tiny_model_through_the_api(tmp_path) -> None:
     torch.manual_seed(0)
     cfg = AIpparelConfig(hidden_size=32, image_encoder="efficientnet-lite0", image_size=64,
                          text_encoder="all-minilm-l6-v2")  # fmt: skip
-    folder = AIpparelModel(small_llama(tok, hidden=32, layers=1, heads=2), tok, cfg).save_pretrained(
-        tmp_path / "tiny"
-    )
+    folder = AIpparelModel(
+        small_llama(tok, hidden=32, layers=1, heads=2), tok, cfg
+    ).save_pretrained(tmp_path / "tiny")
     client = fastapi_testclient.TestClient(create_app(model=folder, max_new_tokens=24))
     assert client.get("/health").json()["model_available"]
     buf = io.BytesIO()
     Image.new("RGB", (64, 64), (90, 120, 200)).save(buf, format="PNG")
-    r = client.post("/v1/generate", data={"text": "a long skirt", "num_samples": "2"},
-                    files={"image": ("p.png", buf.getvalue(), "image/png")})
+    r = client.post(
+        "/v1/generate",
+        data={"text": "a long skirt", "num_samples": "2"},
+        files={"image": ("p.png", buf.getvalue(), "image/png")},
+    )
     assert r.status_code == 200, r.text
     body = r.json()
     assert len(body["results"]) == 2 and body["results"][0]["task"] == "image_text"
@@ -204,7 +233,9 @@ def _chromium() -> str | None:
 def test_the_page_in_a_browser(live_server, tmp_path) -> None:
     browser_path = _chromium()
     if browser_path is None:
-        pytest.skip("no Chromium on this machine (.ci/run installs it with apt-get install -y chromium)")
+        pytest.skip(
+            "no Chromium on this machine (.ci/run installs it with apt-get install -y chromium)"
+        )
     sync_api = pytest.importorskip("playwright.sync_api")
     with sync_api.sync_playwright() as p:
         browser = p.chromium.launch(executable_path=browser_path, args=["--no-sandbox"])
@@ -257,8 +288,11 @@ def test_load_200_requests_from_8_clients(live_server) -> None:
     wall = time.perf_counter() - t0
     lat = np.array(latencies)
     report = {
-        "requests": len(lat), "errors": len(errors), "wall_s": round(wall, 2),
-        "p50_s": round(float(np.percentile(lat, 50)), 3), "p95_s": round(float(np.percentile(lat, 95)), 3),
+        "requests": len(lat),
+        "errors": len(errors),
+        "wall_s": round(wall, 2),
+        "p50_s": round(float(np.percentile(lat, 50)), 3),
+        "p95_s": round(float(np.percentile(lat, 95)), 3),
         "p99_s": round(float(np.percentile(lat, 99)), 3),
     }
     print(json.dumps(report))

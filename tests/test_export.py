@@ -12,8 +12,8 @@ import shapely
 from typer.testing import CliRunner
 
 from aipparel.cli import app
-from aipparel.garments.generate import generate
 from aipparel.garments.body import body_mesh
+from aipparel.garments.generate import generate
 from aipparel.pattern.export import export_pattern, verify
 from aipparel.pattern.export.pdf import PAPERS, packed_for, tile_grid
 from aipparel.pattern.markings import cut_line, overlapping_labels, pieces
@@ -26,7 +26,10 @@ TOL = 0.01  # cm, the issue's tolerance for a CAD round trip
 @pytest.fixture(scope="module")
 def examples(reference_dir: Path) -> list[tuple[str, Pattern]]:
     folder = reference_dir / "garmentcode" / "examples"
-    return [(p.name.removesuffix("_specification.json"), load_pattern(p)) for p in sorted(folder.glob("*.json"))]
+    return [
+        (p.name.removesuffix("_specification.json"), load_pattern(p))
+        for p in sorted(folder.glob("*.json"))
+    ]
 
 
 @pytest.fixture(scope="module")
@@ -180,8 +183,16 @@ def test_cli_export_bad_input(generated, tmp_path: Path) -> None:
     spec = _write(tmp_path, generated[0][1])
     cases = [
         (["export", str(spec), "-o", str(tmp_path / "o.xyz")], 2, "pass --to"),
-        (["export", str(tmp_path / "missing.json"), "-o", str(tmp_path / "o.dxf")], 2, "missing.json"),
-        (["export", str(spec), "-o", str(tmp_path / "o.dxf"), "--seam-allowance", "-1"], 2, "--seam-allowance"),
+        (
+            ["export", str(tmp_path / "missing.json"), "-o", str(tmp_path / "o.dxf")],
+            2,
+            "missing.json",
+        ),
+        (
+            ["export", str(spec), "-o", str(tmp_path / "o.dxf"), "--seam-allowance", "-1"],
+            2,
+            "--seam-allowance",
+        ),
         (["export", str(spec), "-o", str(tmp_path / "o.glb"), "--body", "giant"], 2, "--body"),
     ]
     broken = tmp_path / "broken.json"
@@ -202,7 +213,9 @@ def test_render_force_draws_faults(tmp_path: Path) -> None:
     assert from_spec(spec)  # loads, but is invalid
     r = runner.invoke(app, ["render", str(bad), "-o", str(tmp_path / "bad.png")])
     assert r.exit_code == 1 and not (tmp_path / "bad.png").exists()
-    r = runner.invoke(app, ["render", str(bad), "-o", str(tmp_path / "bad.png"), "--force", "--markings"])
+    r = runner.invoke(
+        app, ["render", str(bad), "-o", str(tmp_path / "bad.png"), "--force", "--markings"]
+    )
     assert r.exit_code == 0, r.output
     assert "faults drawn in red" in r.output
     from PIL import Image

@@ -119,7 +119,9 @@ def render(
         help="flat view: grain lines, notches, edge numbers (as validate reports them), piece names and cut counts",
     ),
     force: bool = typer.Option(
-        False, "--force", help="draw an invalid pattern with its faults in red instead of refusing it"
+        False,
+        "--force",
+        help="draw an invalid pattern with its faults in red instead of refusing it",
     ),
 ) -> None:
     """Draw a pattern to SVG or PNG."""
@@ -183,7 +185,9 @@ class Corners(StrEnum):
 def export(
     spec: Path = typer.Argument(..., help="GarmentCode specification JSON"),
     to: ExportFormat = typer.Option(
-        None, "--to", help="dxf (AAMA/ASTM CAD), pdf (print at 1:1), svg (1:1), glb or obj (3D); default: the suffix of -o"
+        None,
+        "--to",
+        help="dxf (AAMA/ASTM CAD), pdf (print at 1:1), svg (1:1), glb or obj (3D); default: the suffix of -o",
     ),
     out: Path = typer.Option(..., "-o", "--out", help="output file"),
     seam_allowance: float = typer.Option(
@@ -200,7 +204,9 @@ def export(
     """Export a pattern for CAD (DXF), printing (PDF, SVG) or 3D (GLB, OBJ)."""
     fmt = to.value if to is not None else out.suffix.lower().lstrip(".")
     if fmt not in [f.value for f in ExportFormat]:
-        _fail(f"{out}: cannot tell the format from the suffix {out.suffix or '(none)'!r}; pass --to dxf|pdf|svg|glb|obj")
+        _fail(
+            f"{out}: cannot tell the format from the suffix {out.suffix or '(none)'!r}; pass --to dxf|pdf|svg|glb|obj"
+        )
     if not 0 <= seam_allowance <= 10:
         _fail(f"--seam-allowance: {seam_allowance:g} cm is outside 0 to 10 cm")
     pattern = _load_valid(spec)

@@ -92,7 +92,9 @@ class Batcher:
                     break
             self.batches.append(len(jobs))
             try:
-                results = await loop.run_in_executor(self._pool, self._run, [j.request for j in jobs])
+                results = await loop.run_in_executor(
+                    self._pool, self._run, [j.request for j in jobs]
+                )
             except Exception as err:  # noqa: BLE001 - every waiting request gets the error
                 for j in jobs:
                     if not j.future.done():
@@ -132,7 +134,9 @@ def _svg_text(pattern, markings: bool = False) -> str | None:
 
     faults = [f for f in validate(pattern) if f.severity == "error"]
     try:
-        scene = build_scene(pattern, "flat", names=not markings, markings=markings, faults=faults or None)
+        scene = build_scene(
+            pattern, "flat", names=not markings, markings=markings, faults=faults or None
+        )
         with tempfile.TemporaryDirectory() as d:
             path = write_svg(scene, Path(d) / "p.svg", width=900)
             return path.read_text(encoding="utf-8")
@@ -175,17 +179,25 @@ def create_app(model=None, runner=None, max_new_tokens: int = 1500):
     async def _validation_error(_req, err: RequestValidationError):
         first = err.errors()[0] if err.errors() else {}
         loc = ".".join(str(x) for x in first.get("loc", ()) if x not in ("body", "query", "form"))
-        return JSONResponse({"error": f"{loc or 'request'}: {first.get('msg', 'invalid')}", "field": loc or None},
-                            status_code=422)
+        return JSONResponse(
+            {"error": f"{loc or 'request'}: {first.get('msg', 'invalid')}", "field": loc or None},
+            status_code=422,
+        )
 
     @app.middleware("http")
     async def _limit(request: Request, call_next):
         size = request.headers.get("content-length")
-        limit = MAX_IMAGE_BYTES + MAX_JSON_BYTES if request.url.path == "/v1/generate" else MAX_JSON_BYTES
+        limit = (
+            MAX_IMAGE_BYTES + MAX_JSON_BYTES
+            if request.url.path == "/v1/generate"
+            else MAX_JSON_BYTES
+        )
         if size is not None and size.isdigit() and int(size) > limit:
             return JSONResponse(
-                {"error": f"request body of {int(size) / 1e6:.1f} MB is over the {limit / 1e6:.0f} MB limit",
-                 "field": None},
+                {
+                    "error": f"request body of {int(size) / 1e6:.1f} MB is over the {limit / 1e6:.0f} MB limit",
+                    "field": None,
+                },
                 status_code=413,
             )
         return await call_next(request)
@@ -197,14 +209,27 @@ def create_app(model=None, runner=None, max_new_tokens: int = 1500):
     @app.get("/health")
     async def health():
         p = model_path(model) if isinstance(model, (str, Path, type(None))) else None
-        available = runner is not None or state["model"] is not None or (p is not None and (p / "aipparel_config.json").exists())
-        return {"status": "ok", "version": _version(), "model": str(p) if p else "given",
-                "model_available": bool(available), "batches": len(batcher.batches)}
+        available = (
+            runner is not None
+            or state["model"] is not None
+            or (p is not None and (p / "aipparel_config.json").exists())
+        )
+        return {
+            "status": "ok",
+            "version": _version(),
+            "model": str(p) if p else "given",
+            "model_available": bool(available),
+            "batches": len(batcher.batches),
+        }
 
     async def _json_body(request: Request, field: str = "body") -> Any:
         raw = await request.body()
         if len(raw) > MAX_JSON_BYTES:
-            raise ApiError(413, f"{field}: {len(raw) / 1e6:.1f} MB is over the {MAX_JSON_BYTES / 1e6:.0f} MB limit", field)
+            raise ApiError(
+                413,
+                f"{field}: {len(raw) / 1e6:.1f} MB is over the {MAX_JSON_BYTES / 1e6:.0f} MB limit",
+                field,
+            )
         try:
             return json.loads(raw)
         except (json.JSONDecodeError, UnicodeDecodeError, RecursionError, ValueError) as err:
@@ -219,8 +244,12 @@ def create_app(model=None, runner=None, max_new_tokens: int = 1500):
         spec = inner if isinstance(inner, dict) and "pattern" in inner else body
         pattern = _pattern_from(spec, "pattern")
         findings = await asyncio.get_running_loop().run_in_executor(None, _findings, pattern)
-        return {"valid": not any(f["severity"] == "error" for f in findings), "findings": findings,
-                "panels": len(pattern.panels), "stitches": len(pattern.stitches)}
+        return {
+            "valid": not any(f["severity"] == "error" for f in findings),
+            "findings": findings,
+            "panels": len(pattern.panels),
+            "stitches": len(pattern.stitches),
+        }
 
     @app.post("/v1/render")
     async def render_route(request: Request):
@@ -229,7 +258,9 @@ def create_app(model=None, runner=None, max_new_tokens: int = 1500):
 
         body = await _json_body(request)
         if not isinstance(body, dict) or "pattern" not in body:
-            raise ApiError(422, "pattern: missing (send {\"pattern\": <specification>, ...})", "pattern")
+            raise ApiError(
+                422, 'pattern: missing (send {"pattern": <specification>, ...})', "pattern"
+            )
         pattern = _pattern_from(body["pattern"], "pattern")
         view, fmt = body.get("view", "flat"), body.get("format", "svg")
         if view not in VIEWS:
@@ -264,7 +295,9 @@ def create_app(model=None, runner=None, max_new_tokens: int = 1500):
 
         body = await _json_body(request)
         if not isinstance(body, dict) or "pattern" not in body:
-            raise ApiError(422, "pattern: missing (send {\"pattern\": <specification>, \"to\": ...})", "pattern")
+            raise ApiError(
+                422, 'pattern: missing (send {"pattern": <specification>, "to": ...})', "pattern"
+            )
         pattern = _pattern_from(body["pattern"], "pattern")
         to = body.get("to", "dxf")
         if to not in FORMATS:
@@ -274,7 +307,9 @@ def create_app(model=None, runner=None, max_new_tokens: int = 1500):
         except (TypeError, ValueError):
             raise ApiError(422, "seam_allowance: a number of cm", "seam_allowance") from None
         if not 0 <= allowance <= 10:
-            raise ApiError(422, f"seam_allowance: between 0 and 10 cm, got {allowance:g}", "seam_allowance")
+            raise ApiError(
+                422, f"seam_allowance: between 0 and 10 cm, got {allowance:g}", "seam_allowance"
+            )
         paper = body.get("paper", "a4")
         if paper not in ("a4", "letter", "a0", "plotter"):
             raise ApiError(422, f"paper: a4, letter, a0 or plotter, got {paper!r}", "paper")
@@ -292,11 +327,23 @@ def create_app(model=None, runner=None, max_new_tokens: int = 1500):
         loop = asyncio.get_running_loop()
         path = await loop.run_in_executor(
             None,
-            lambda: export_pattern(pattern, Path(tmp) / f"{safe}.{to}", to=to, seam_allowance=allowance,
-                                   paper=paper, body=body_mesh, title=safe),
+            lambda: export_pattern(
+                pattern,
+                Path(tmp) / f"{safe}.{to}",
+                to=to,
+                seam_allowance=allowance,
+                paper=paper,
+                body=body_mesh,
+                title=safe,
+            ),
         )
-        media = {"dxf": "image/vnd.dxf", "pdf": "application/pdf", "svg": "image/svg+xml",
-                 "glb": "model/gltf-binary", "obj": "model/obj"}[to]
+        media = {
+            "dxf": "image/vnd.dxf",
+            "pdf": "application/pdf",
+            "svg": "image/svg+xml",
+            "glb": "model/gltf-binary",
+            "obj": "model/obj",
+        }[to]
         return FileResponse(path, media_type=media, filename=path.name)
 
     @app.post("/v1/generate")
@@ -315,10 +362,18 @@ def create_app(model=None, runner=None, max_new_tokens: int = 1500):
         ``pattern`` (file or ``pattern_json``) with an ``instruction``."""
         for field, value in (("text", text), ("occasion", occasion), ("instruction", instruction)):
             if value is not None and len(value) > MAX_TEXT_CHARS:
-                raise ApiError(413, f"{field}: {len(value)} characters is over the {MAX_TEXT_CHARS} limit", field)
-        text, occasion, instruction = (v if v is None or v.strip() else None for v in (text, occasion, instruction))
+                raise ApiError(
+                    413,
+                    f"{field}: {len(value)} characters is over the {MAX_TEXT_CHARS} limit",
+                    field,
+                )
+        text, occasion, instruction = (
+            v if v is None or v.strip() else None for v in (text, occasion, instruction)
+        )
         if not 1 <= num_samples <= MAX_SAMPLES:
-            raise ApiError(422, f"num_samples: between 1 and {MAX_SAMPLES}, got {num_samples}", "num_samples")
+            raise ApiError(
+                422, f"num_samples: between 1 and {MAX_SAMPLES}, got {num_samples}", "num_samples"
+            )
         png = None
         if image is not None and image.filename:
             png = await _read_image(image)
@@ -326,7 +381,9 @@ def create_app(model=None, runner=None, max_new_tokens: int = 1500):
         if pattern is not None and pattern.filename:
             raw = await pattern.read(MAX_JSON_BYTES + 1)
             if len(raw) > MAX_JSON_BYTES:
-                raise ApiError(413, f"pattern: over the {MAX_JSON_BYTES / 1e6:.0f} MB limit", "pattern")
+                raise ApiError(
+                    413, f"pattern: over the {MAX_JSON_BYTES / 1e6:.0f} MB limit", "pattern"
+                )
             pattern_json = raw.decode("utf-8", "replace")
         if pattern_json is not None and pattern_json.strip():
             try:
@@ -341,12 +398,27 @@ def create_app(model=None, runner=None, max_new_tokens: int = 1500):
         t0 = time.perf_counter()
         try:
             if runner is None:
-                request = prepare(text, image=png, occasion=occasion, pattern=source, instruction=instruction,
-                                  model=m, num_samples=num_samples, temperature=temperature, seed=seed,
-                                  max_new_tokens=max_new_tokens)
+                request = prepare(
+                    text,
+                    image=png,
+                    occasion=occasion,
+                    pattern=source,
+                    instruction=instruction,
+                    model=m,
+                    num_samples=num_samples,
+                    temperature=temperature,
+                    seed=seed,
+                    max_new_tokens=max_new_tokens,
+                )
             else:
-                request = {"text": text, "image": png, "occasion": occasion, "pattern": source,
-                           "instruction": instruction, "num_samples": num_samples}
+                request = {
+                    "text": text,
+                    "image": png,
+                    "occasion": occasion,
+                    "pattern": source,
+                    "instruction": instruction,
+                    "num_samples": num_samples,
+                }
                 from aipparel.model.pipeline import _task
 
                 _task(text, png, occasion, source, instruction)  # the same checks as the model's
@@ -355,8 +427,11 @@ def create_app(model=None, runner=None, max_new_tokens: int = 1500):
             raise ApiError(422, str(err), field if field.isidentifier() else None) from None
         results = await batcher.submit(request)
         out = await asyncio.get_running_loop().run_in_executor(None, _answers, results)
-        return {"results": out, "seconds": round(time.perf_counter() - t0, 3),
-                "prompt": getattr(results[0], "prompt", "") if results else ""}
+        return {
+            "results": out,
+            "seconds": round(time.perf_counter() - t0, 3),
+            "prompt": getattr(results[0], "prompt", "") if results else "",
+        }
 
     return app
 
@@ -388,8 +463,12 @@ async def _read_image(upload) -> bytes:
         with Image.open(io.BytesIO(raw)) as img:
             w, h = img.size
             if w * h > MAX_IMAGE_PIXELS:
-                raise ApiError(413, f"image: {w} x {h} is {w * h / 1e6:.0f} megapixels, over the "
-                               f"{MAX_IMAGE_PIXELS / 1e6:.0f} limit", "image")
+                raise ApiError(
+                    413,
+                    f"image: {w} x {h} is {w * h / 1e6:.0f} megapixels, over the "
+                    f"{MAX_IMAGE_PIXELS / 1e6:.0f} limit",
+                    "image",
+                )
             img.load()
     except ApiError:
         raise

@@ -149,8 +149,14 @@ class Request:
 
     def batch_key(self) -> tuple:
         """Requests with equal keys are generated in one batch."""
-        return (self.png is not None, self.words is not None, self.temperature, self.top_p,
-                self.seed, self.max_new_tokens)
+        return (
+            self.png is not None,
+            self.words is not None,
+            self.temperature,
+            self.top_p,
+            self.seed,
+            self.max_new_tokens,
+        )
 
 
 def prepare(
@@ -222,8 +228,18 @@ def prepare(
         )
     if m.text_tower is None:
         words = None
-    return Request(task, prompt, words, png if n_img else None, num_samples, float(temperature),
-                   float(top_p), int(seed), int(max_new_tokens), shown)
+    return Request(
+        task,
+        prompt,
+        words,
+        png if n_img else None,
+        num_samples,
+        float(temperature),
+        float(top_p),
+        int(seed),
+        int(max_new_tokens),
+        shown,
+    )
 
 
 def _model(model):
@@ -265,8 +281,16 @@ def run(requests: list[Request], model=None) -> list[list[Generation]]:
             valid = bool(g.pattern.panels) and is_valid(findings)
             structural = [p for p in g.problems if getattr(p, "structural", True)]
             per[i].append(
-                Generation(g.pattern, r.task, valid, not structural, findings, list(g.problems),
-                           r.shown, r.seed)
+                Generation(
+                    g.pattern,
+                    r.task,
+                    valid,
+                    not structural,
+                    findings,
+                    list(g.problems),
+                    r.shown,
+                    r.seed,
+                )
             )
         for i in members:  # stable: valid first, draw order kept
             results[i] = sorted(per[i], key=lambda r: not r.valid)
@@ -290,8 +314,16 @@ def generate(
     """Patterns for the inputs (see the module docstring), valid ones first."""
     m = _model(model)
     request = prepare(
-        text, image=image, occasion=occasion, pattern=pattern, instruction=instruction, model=m,
-        num_samples=num_samples, temperature=temperature, top_p=top_p, seed=seed,
+        text,
+        image=image,
+        occasion=occasion,
+        pattern=pattern,
+        instruction=instruction,
+        model=m,
+        num_samples=num_samples,
+        temperature=temperature,
+        top_p=top_p,
+        seed=seed,
         max_new_tokens=max_new_tokens,
     )
     return run([request], m)[0]

@@ -80,7 +80,7 @@ class Piece:
 
     @property
     def cut_note(self) -> str:
-        """"cut 1", "cut 1 on fold" for a piece symmetric about its grain line (its
+        """ "cut 1", "cut 1 on fold" for a piece symmetric about its grain line (its
         fold line is drawn; fold the fabric there and cut half), "cut 1 (pair:
         NAME)" where another piece is its mirror image."""
         note = "cut 1 on fold" if self.on_fold else f"cut {self.quantity}"
@@ -92,12 +92,24 @@ class Piece:
         """The same piece moved by ``shift`` cm in the drawing."""
         d = np.asarray(shift, dtype=float)
         return Piece(
-            self.name, self.index, self.linear, self.offset + d, self.sew + d, self.cut + d,
-            [e + d for e in self.edges], set(self.stitched), self.grain + d,
-            [Notch(n.at + d, n.inward, n.edge) for n in self.notches], self.quantity,
-            self.on_fold, self.mirror_of, None if self.fold is None else self.fold + d,
-            [PlacedLabel((lab.at[0] + d[0], lab.at[1] + d[1]), lab.text, lab.height, lab.kind)
-             for lab in self.labels],
+            self.name,
+            self.index,
+            self.linear,
+            self.offset + d,
+            self.sew + d,
+            self.cut + d,
+            [e + d for e in self.edges],
+            set(self.stitched),
+            self.grain + d,
+            [Notch(n.at + d, n.inward, n.edge) for n in self.notches],
+            self.quantity,
+            self.on_fold,
+            self.mirror_of,
+            None if self.fold is None else self.fold + d,
+            [
+                PlacedLabel((lab.at[0] + d[0], lab.at[1] + d[1]), lab.text, lab.height, lab.kind)
+                for lab in self.labels
+            ],
         )
 
     def to_drawing(self, local: np.ndarray) -> np.ndarray:
@@ -448,7 +460,10 @@ def place_labels(
             cands = [line[0]]
         at = _choose(cands, text, eh, occupied, inside)
         box = _text_box(at, text, eh)
-        if outside and (box.difference(inside).area > 1e-9 or any(box.intersection(o).area > 1e-9 for o in occupied)):
+        if outside and (
+            box.difference(inside).area > 1e-9
+            or any(box.intersection(o).area > 1e-9 for o in occupied)
+        ):
             # no room inside: just outside the edge, clear of this and other pieces
             alt = _choose(outside, text, eh, occupied + [outer], None)
             alt_box = _text_box(alt, text, eh)
@@ -488,7 +503,9 @@ def shelf_pack(pieces: list[Piece], width: float, gap: float = 1.5) -> list[Piec
     boxes = {}
     for p in pieces:
         pts = p.cut if len(p.cut) else p.sew
-        boxes[p.name] = (pts.min(axis=0), pts.max(axis=0)) if len(pts) else (np.zeros(2), np.zeros(2))
+        boxes[p.name] = (
+            (pts.min(axis=0), pts.max(axis=0)) if len(pts) else (np.zeros(2), np.zeros(2))
+        )
     order = sorted(pieces, key=lambda p: -(boxes[p.name][1][1] - boxes[p.name][0][1]))
     moved: dict[str, Piece] = {}
     x, top, row_h = 0.0, 0.0, 0.0

@@ -128,9 +128,7 @@ def _in_plane_turn(pattern: Pattern, name: str, axes: np.ndarray) -> np.ndarray:
     return q
 
 
-def flat_layout(
-    pattern: Pattern, margin: float = 0.0
-) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def flat_layout(pattern: Pattern, margin: float = 0.0) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """name -> (2x2 linear map, 2D offset) taking panel-local cm to drawing cm.
 
     ``margin`` (cm) widens every panel before overlaps are resolved, so that an
@@ -353,7 +351,9 @@ def _add_faults(scene: Scene, pattern: Pattern, transforms, faults, width: int) 
                 line = transforms[name](edge_polyline(panel, edge, tolerance=0.05))
                 scene.shapes.append(Shape(line, None, FAULT, 4.0, closed=False))
                 mid, _ = _polyline_midpoint(line)
-                scene.labels.append(Label((float(mid[0]), float(mid[1])), f.code, 10.0, FAULT, box=True))
+                scene.labels.append(
+                    Label((float(mid[0]), float(mid[1])), f.code, 10.0, FAULT, box=True)
+                )
             else:
                 outline = transforms[name](panel_outline(panel, tolerance=0.1))
                 scene.shapes.append(Shape(outline, None, FAULT, 3.0))

@@ -135,7 +135,12 @@ def read_pieces(path: str | os.PathLike) -> dict[str, dict[str, list[np.ndarray]
                 layers.setdefault(layer, []).append(pts)
             elif e.dxftype() == "LINE":
                 layers.setdefault(layer, []).append(
-                    np.array([[e.dxf.start.x + ox, e.dxf.start.y + oy], [e.dxf.end.x + ox, e.dxf.end.y + oy]])
+                    np.array(
+                        [
+                            [e.dxf.start.x + ox, e.dxf.start.y + oy],
+                            [e.dxf.end.x + ox, e.dxf.end.y + oy],
+                        ]
+                    )
                 )
             elif e.dxftype() == "TEXT":
                 layers.setdefault(f"{layer}:text", []).append(e.dxf.text)

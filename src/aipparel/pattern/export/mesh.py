@@ -72,7 +72,10 @@ def pattern_scene(pattern: Pattern, body=None):
         v3 = to_world(panel, v2) * METRES
         colour = _rgba(panel_colour(k))
         material = PBRMaterial(
-            name=f"panel_{k}", baseColorFactor=colour, doubleSided=True, metallicFactor=0.0,
+            name=f"panel_{k}",
+            baseColorFactor=colour,
+            doubleSided=True,
+            metallicFactor=0.0,
             roughnessFactor=0.9,
         )
         mesh = trimesh.Trimesh(v3, f, process=False)
@@ -91,13 +94,19 @@ def pattern_scene(pattern: Pattern, body=None):
 
         vertices = np.vstack(lines)
         starts = np.cumsum([0] + [len(line) for line in lines[:-1]])
-        entities = [Line(np.arange(s, s + len(line))) for s, line in zip(starts, lines, strict=True)]
+        entities = [
+            Line(np.arange(s, s + len(line))) for s, line in zip(starts, lines, strict=True)
+        ]
         path = trimesh.path.Path3D(entities=entities, vertices=vertices, process=False)
         path.colors = np.array([_rgba(stitch_colour(k))] * len(path.entities), dtype=np.uint8)
         scene.add_geometry(path, node_name=f"stitch_{k}", geom_name=f"stitch_{k}")
     if body is not None:
-        material = PBRMaterial(name="body", baseColorFactor=[200, 200, 205, 255], metallicFactor=0.0)
-        mesh = trimesh.Trimesh(np.asarray(body.vertices, dtype=float) * METRES, np.asarray(body.faces), process=False)
+        material = PBRMaterial(
+            name="body", baseColorFactor=[200, 200, 205, 255], metallicFactor=0.0
+        )
+        mesh = trimesh.Trimesh(
+            np.asarray(body.vertices, dtype=float) * METRES, np.asarray(body.faces), process=False
+        )
         mesh.visual = trimesh.visual.TextureVisuals(material=material)
         scene.add_geometry(mesh, node_name="body", geom_name="body")
     return scene
@@ -136,7 +145,9 @@ def _obj_text(scene, mtl_name: str) -> tuple[str, str]:
             continue
         safe = "".join(ch if ch.isascii() and not ch.isspace() else "_" for ch in name) or "panel"
         rgba = getattr(getattr(geom.visual, "material", None), "baseColorFactor", None)
-        r, g, b = (np.asarray(rgba[:3], dtype=float) / 255.0) if rgba is not None else (0.8, 0.8, 0.8)
+        r, g, b = (
+            (np.asarray(rgba[:3], dtype=float) / 255.0) if rgba is not None else (0.8, 0.8, 0.8)
+        )
         mtl += [f"newmtl {safe}", f"Kd {r:.4f} {g:.4f} {b:.4f}", "Ka 0 0 0", "d 1", ""]
         lines += [f"o {safe}", f"usemtl {safe}"]
         lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in geom.vertices]

@@ -247,8 +247,12 @@ def write_pdf(
     c.setFont("Helvetica-Bold", 16)
     c.drawString(MARGIN * CM, top * CM, _latin(title))
     c.setFont("Helvetica", 10)
-    c.drawString(MARGIN * CM, (top - 0.7) * CM, f"{subtitle}; {rows} x {cols} tiles on {paper.upper()}, "
-                 f"{OVERLAP:g} cm overlap; {n_pages} pages")
+    c.drawString(
+        MARGIN * CM,
+        (top - 0.7) * CM,
+        f"{subtitle}; {rows} x {cols} tiles on {paper.upper()}, "
+        f"{OVERLAP:g} cm overlap; {n_pages} pages",
+    )
     _test_square(c, MARGIN, top - 1.5 - TEST_SQUARE)
     # page map beside or under the square
     map_w = pw - 2 * MARGIN - (TEST_SQUARE + 1.0 if pw > 2 * TEST_SQUARE + 4 else 0)
@@ -282,7 +286,9 @@ def write_pdf(
         y -= 0.45
         if y < MARGIN:
             break
-        c.drawString(MARGIN * CM, y * CM, _latin(f"{p.name}: {p.cut_note}, {len(p.notches)} notches"))
+        c.drawString(
+            MARGIN * CM, y * CM, _latin(f"{p.name}: {p.cut_note}, {len(p.notches)} notches")
+        )
     c.showPage()
     # ---- tiles
     page = 1
@@ -296,7 +302,9 @@ def write_pdf(
             c.clipPath(path_, stroke=0, fill=0)
             c.translate((MARGIN - left) * CM, (MARGIN + ah - upper) * CM)
             c.scale(CM, CM)
-            _draw_pieces(c, [p for p in pieces if _meets(p, left, upper - ah, left + aw, upper)], allowance)
+            _draw_pieces(
+                c, [p for p in pieces if _meets(p, left, upper - ah, left + aw, upper)], allowance
+            )
             _alignment_marks(c, extent, rows, cols, (aw, ah))
             c.restoreState()
             # the overlap bands this tile shares, as thin dashed lines
@@ -304,9 +312,19 @@ def write_pdf(
             c.setLineWidth(0.4)
             c.setStrokeColorRGB(0.1, 0.3, 0.8)
             if col > 0:
-                c.line((MARGIN + OVERLAP) * CM, MARGIN * CM, (MARGIN + OVERLAP) * CM, (MARGIN + ah) * CM)
+                c.line(
+                    (MARGIN + OVERLAP) * CM,
+                    MARGIN * CM,
+                    (MARGIN + OVERLAP) * CM,
+                    (MARGIN + ah) * CM,
+                )
             if r > 0:
-                c.line(MARGIN * CM, (MARGIN + ah - OVERLAP) * CM, (MARGIN + aw) * CM, (MARGIN + ah - OVERLAP) * CM)
+                c.line(
+                    MARGIN * CM,
+                    (MARGIN + ah - OVERLAP) * CM,
+                    (MARGIN + aw) * CM,
+                    (MARGIN + ah - OVERLAP) * CM,
+                )
             c.setDash()
             c.setStrokeColorRGB(0.6, 0.6, 0.6)
             c.rect(MARGIN * CM, MARGIN * CM, aw * CM, ah * CM, stroke=1, fill=0)

@@ -64,7 +64,9 @@ def sew_path(pattern: Pattern, piece: Piece) -> str:
             r = max(float(c.radius), chord / 2)
             right = bool(c.right) != bool(flip)
             # in y-down SVG, sweep 1 bulges to the left of start -> end as drawn
-            parts.append(f"A{r:.4f},{r:.4f} 0 {int(bool(c.large_arc))} {0 if right else 1} {_pt(E)}")
+            parts.append(
+                f"A{r:.4f},{r:.4f} 0 {int(bool(c.large_arc))} {0 if right else 1} {_pt(E)}"
+            )
         else:
             cp = piece.to_drawing(bezier_controls(s, e, c))
             cmd = "Q" if len(cp) == 3 else "C"
@@ -162,7 +164,9 @@ def svg_document(pattern: Pattern, pieces: list[Piece], allowance: float) -> str
     return "\n".join(out) + "\n"
 
 
-def write_svg(pattern: Pattern, pieces: list[Piece], path: str | os.PathLike, allowance: float) -> Path:
+def write_svg(
+    pattern: Pattern, pieces: list[Piece], path: str | os.PathLike, allowance: float
+) -> Path:
     from aipparel.pattern.render import _atomic_write
 
     return _atomic_write(path, svg_document(pattern, pieces, allowance).encode("utf-8"))

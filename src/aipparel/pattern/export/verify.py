@@ -56,7 +56,9 @@ def _allowance_error(sew: np.ndarray, cut: np.ndarray, allowance: float) -> floa
     return float(abs(d.min() - allowance))
 
 
-def check_dxf(pattern: Pattern, pieces: list[Piece], path: str | os.PathLike, allowance: float) -> dict:
+def check_dxf(
+    pattern: Pattern, pieces: list[Piece], path: str | os.PathLike, allowance: float
+) -> dict:
     from aipparel.pattern.export.dxf import read_pieces
 
     got = read_pieces(path)
@@ -71,8 +73,13 @@ def check_dxf(pattern: Pattern, pieces: list[Piece], path: str | os.PathLike, al
         notches += len(layers.get("4", []))
         if not any(t == f"Piece Name: {p.name}" for t in layers.get("1:text", [])):
             missing.append(p.name)
-    return {"pieces": len(got), "missing": missing, "sew_deviation_cm": sew_dev,
-            "cut_allowance_error_cm": cut_dev, "notches": notches}
+    return {
+        "pieces": len(got),
+        "missing": missing,
+        "sew_deviation_cm": sew_dev,
+        "cut_allowance_error_cm": cut_dev,
+        "notches": notches,
+    }
 
 
 def check_svg(pattern: Pattern, pieces: list[Piece], path: str | os.PathLike) -> dict:
@@ -118,13 +125,19 @@ def check_pdf(path: str | os.PathLike) -> dict:
         first = pdf.pages[0]
         side = TEST_SQUARE * CM
         squares = [
-            r for r in first.rects if abs(r["width"] - side) < 0.05 and abs(r["height"] - side) < 0.05
+            r
+            for r in first.rects
+            if abs(r["width"] - side) < 0.05 and abs(r["height"] - side) < 0.05
         ]
         size = (float(first.width), float(first.height))
         text = first.extract_text() or ""
     square_cm = (squares[0]["width"] / CM, squares[0]["height"] / CM) if squares else None
-    return {"pages": pages, "page_cm": (size[0] / CM, size[1] / CM), "test_square_cm": square_cm,
-            "cover_text": text}
+    return {
+        "pages": pages,
+        "page_cm": (size[0] / CM, size[1] / CM),
+        "test_square_cm": square_cm,
+        "cover_text": text,
+    }
 
 
 def check_mesh(pattern: Pattern, path: str | os.PathLike, body: bool) -> dict:
@@ -146,7 +159,9 @@ def check_mesh(pattern: Pattern, path: str | os.PathLike, body: bool) -> dict:
         area_err = max(area_err, abs(area - true) / max(true, 1e-9))
         normal = rotation_matrix(panel.rotation)[:, 2]
         offset = np.asarray(panel.translation, dtype=float) @ normal
-        plane_err = max(plane_err, float(np.abs(np.asarray(g.vertices) * 100 @ normal - offset).max()))
+        plane_err = max(
+            plane_err, float(np.abs(np.asarray(g.vertices) * 100 @ normal - offset).max())
+        )
     return {
         "meshes": sum(1 for g in geoms.values() if hasattr(g, "faces")),
         "missing": missing,
