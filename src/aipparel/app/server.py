@@ -235,6 +235,15 @@ def create_app(model=None, runner=None, max_new_tokens: int = 1500):
         except (json.JSONDecodeError, UnicodeDecodeError, RecursionError, ValueError) as err:
             raise ApiError(400, f"{field}: not JSON: {str(err)[:120]}", field) from None
 
+    async def _pattern_body(request: Request):
+        """The JSON body ``{"pattern": <specification>, ...}`` and its pattern."""
+        body = await _json_body(request)
+        if not isinstance(body, dict) or "pattern" not in body:
+            raise ApiError(
+                422, 'pattern: missing (send {"pattern": <specification>, ...})', "pattern"
+            )
+        return body, _pattern_from(body["pattern"], "pattern")
+
     @app.post("/v1/validate")
     async def validate_route(request: Request):
         """Findings of ``aipparel validate`` for the specification in the body."""
@@ -256,12 +265,7 @@ def create_app(model=None, runner=None, max_new_tokens: int = 1500):
         """The pattern drawn: SVG (default) or PNG; ``view`` flat, front or back."""
         from aipparel.pattern.render import VIEWS, build_scene, scene_image, write_svg
 
-        body = await _json_body(request)
-        if not isinstance(body, dict) or "pattern" not in body:
-            raise ApiError(
-                422, 'pattern: missing (send {"pattern": <specification>, ...})', "pattern"
-            )
-        pattern = _pattern_from(body["pattern"], "pattern")
+        body, pattern = await _pattern_body(request)
         view, fmt = body.get("view", "flat"), body.get("format", "svg")
         if view not in VIEWS:
             raise ApiError(422, f"view: one of {', '.join(VIEWS)}, got {view!r}", "view")
@@ -293,12 +297,7 @@ def create_app(model=None, runner=None, max_new_tokens: int = 1500):
         from aipparel.pattern.export import FORMATS, export_pattern
         from aipparel.pattern.validate import validate
 
-        body = await _json_body(request)
-        if not isinstance(body, dict) or "pattern" not in body:
-            raise ApiError(
-                422, 'pattern: missing (send {"pattern": <specification>, "to": ...})', "pattern"
-            )
-        pattern = _pattern_from(body["pattern"], "pattern")
+        body, pattern = await _pattern_body(request)
         to = body.get("to", "dxf")
         if to not in FORMATS:
             raise ApiError(422, f"to: one of {', '.join(FORMATS)}, got {to!r}", "to")

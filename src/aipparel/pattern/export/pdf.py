@@ -89,32 +89,32 @@ def packed_for(pieces: list[Piece], paper: str) -> list[Piece]:
     return best
 
 
+def _ring(c, points: np.ndarray):
+    """A closed path through ``points``."""
+    path = c.beginPath()
+    path.moveTo(*points[0])
+    for x, y in points[1:]:
+        path.lineTo(x, y)
+    path.close()
+    return path
+
+
 def _draw_pieces(c, pieces: list[Piece], allowance: float, detail: bool = True) -> None:
     """Draw in a canvas already scaled to cm (y up)."""
     for p in pieces:
         if len(p.cut) >= 3:
-            path = c.beginPath()
-            path.moveTo(*p.cut[0])
-            for x, y in p.cut[1:]:
-                path.lineTo(x, y)
-            path.close()
             c.setLineWidth(0.03)
             c.setDash()
             c.setFillColorRGB(0.99, 0.93, 0.94)
             c.setStrokeColorRGB(0, 0, 0)
-            c.drawPath(path, stroke=1, fill=1)
+            c.drawPath(_ring(c, p.cut), stroke=1, fill=1)
         if not detail:
             continue
         if len(p.sew) >= 3 and allowance > 0:
-            path = c.beginPath()
-            path.moveTo(*p.sew[0])
-            for x, y in p.sew[1:]:
-                path.lineTo(x, y)
-            path.close()
             c.setLineWidth(0.02)
             c.setDash(0.5, 0.25)
             c.setStrokeColorRGB(0.2, 0.2, 0.2)
-            c.drawPath(path, stroke=1, fill=0)
+            c.drawPath(_ring(c, p.sew), stroke=1, fill=0)
             c.setDash()
         c.setStrokeColorRGB(0, 0, 0)
         g = p.grain
