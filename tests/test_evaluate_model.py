@@ -99,6 +99,16 @@ def test_the_baselines(built, tmp_path) -> None:
     assert "skipped" in rep["tasks"]["image"] and "skipped" not in rep["tasks"]["edit"]
     edit = rep["tasks"]["edit"]["project"]["metrics"]
     assert edit["panel_l2"] is None or edit["panel_l2"] > 0 or edit["accuracy"] < 1
+    # a second run of other tasks into the same folder keeps the first run's tasks
+    out = tmp_path / "split_runs"
+    for task in ("occasion", "edit"):
+        r = runner.invoke(app, ["evaluate-model", "--baseline", "retrieval", "--data", str(built),
+                                "--split", "train", "--limit", "2", "--task", task,
+                                "--out", str(out)])  # fmt: skip
+        assert r.exit_code == 0, r.output
+    rep = json.loads((out / "report.json").read_text())
+    assert list(rep["tasks"]) == ["occasion", "edit"]
+    assert "| occasion |" in (out / "report.md").read_text()
     # mean-garment: one pattern of the commonest panel set for every input
     rows = list(read_dataset(built, split="train"))
     mean = MeanGarment(rows)

@@ -515,9 +515,29 @@ def evaluate_model(
 
         contact_sheet(sheet_rows, out / "contact_sheet.png", cell=240,
                       headers=("ground truth", result["predictor"]))  # fmt: skip
+    _keep_earlier_tasks(out / "report.json", result)
     _write_json(out / "report.json", result)
     (out / "report.md").write_text(report_markdown(result), encoding="utf-8")
     return result
+
+
+def _keep_earlier_tasks(path: Path, result: dict) -> None:
+    """A run of some tasks into a folder that holds a report of the same
+    predictor, data, split and limit keeps that report's other tasks (listed
+    first, in their order), so that ``--task occasion`` then ``--task edit``
+    leave one report of both."""
+    try:
+        earlier = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return
+    same = all(earlier.get(k) == result.get(k) for k in ("predictor", "data", "split", "limit"))
+    if not same or not isinstance(earlier.get("tasks"), dict):
+        return
+    merged = {t: f for t, f in earlier["tasks"].items() if t not in result["tasks"]}
+    merged.update(result["tasks"])
+    result["tasks"] = {t: merged[t] for t in TASKS if t in merged} | {
+        t: f for t, f in merged.items() if t not in TASKS
+    }
 
 
 def _load_pred(path: Path) -> Pattern | None:
