@@ -113,3 +113,20 @@ def test_validate_exits_0_on_the_examples():
     for path in examples + outputs:
         result = runner.invoke(app, ["validate", str(path)])
         assert result.exit_code == 0, (path, result.output)
+
+
+def test_version() -> None:
+    r = runner.invoke(app, ["--version"])
+    assert r.exit_code == 0 and r.output.startswith("aipparel ")
+
+
+def test_a_huge_integer_literal_is_one_line(tmp_path) -> None:
+    """json.loads raises a bare ValueError past 4,300 digits; it must read as a SpecError."""
+    bad = tmp_path / "huge.json"
+    bad.write_text('{"pattern": {"panels": {"a": {"vertices": [[' + "9" * 5000 + ", 0]]}}}}")
+    for args in (["validate", str(bad)], ["render", str(bad), "-o", str(tmp_path / "x.png")],
+                 ["tokenize", str(bad)]):  # fmt: skip
+        r = runner.invoke(app, args)
+        assert r.exit_code == 2, (args, r.output)
+        assert "4300 digits" in r.output and "Traceback" not in r.output, args
+        assert len(r.output.strip().splitlines()) == 1, args

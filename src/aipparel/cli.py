@@ -29,6 +29,26 @@ EXIT_INVALID = 1
 EXIT_UNREADABLE = 2
 
 
+def _show_version(value: bool) -> None:
+    if value:
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            typer.echo(f"aipparel {version('aipparel')}")
+        except PackageNotFoundError:
+            typer.echo("aipparel (not installed)")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(
+        False, "--version", callback=_show_version, is_eager=True, help="print the version and exit"
+    ),
+) -> None:
+    """AIpparel: sewing patterns (GarmentCode specification JSON) from the command line."""
+
+
 def _fail(message: str, code: int = EXIT_UNREADABLE) -> None:
     typer.echo(f"error: {' '.join(message.splitlines())}", err=True)
     raise typer.Exit(code)

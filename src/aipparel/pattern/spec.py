@@ -577,6 +577,9 @@ def read_json(path: str | os.PathLike) -> Any:
         ) from None
     except RecursionError:
         raise SpecError("", "invalid JSON: nested too deeply", src) from None
+    except ValueError as err:  # e.g. an integer literal of more than 4,300 digits
+        reason = str(err).split(";")[0][:120]
+        raise SpecError("", f"invalid JSON: {reason}", src) from None
 
 
 def load_pattern(source: Any, *, check: bool = True) -> Pattern:
