@@ -130,3 +130,14 @@ def test_a_huge_integer_literal_is_one_line(tmp_path) -> None:
         assert r.exit_code == 2, (args, r.output)
         assert "4300 digits" in r.output and "Traceback" not in r.output, args
         assert len(r.output.strip().splitlines()) == 1, args
+
+
+def test_sample_to_a_jsonl_path_writes_jsonl(tmp_path) -> None:
+    out = tmp_path / "x.jsonl"
+    r = runner.invoke(app, ["sample", "--num", "2", "--seed", "1", "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    assert out.is_file() and len(out.read_text().splitlines()) == 2
+    r = runner.invoke(
+        app, ["sample", "--num", "1", "--out", str(tmp_path / "y.jsonl"), "--format", "folders"]
+    )
+    assert r.exit_code == 2 and "drop the .jsonl suffix" in r.output

@@ -400,8 +400,10 @@ def sample(
         0, "--seed", help="random seed (the same seed gives the same garments)"
     ),
     out: Path = typer.Option(..., "--out", help="output folder (folders) or .jsonl file (jsonl)"),
-    fmt: SampleFormat = typer.Option(
-        SampleFormat.folders, "--format", help="folders: GarmentCodeData's layout; jsonl: one file"
+    fmt: SampleFormat | None = typer.Option(
+        None,
+        "--format",
+        help="folders: GarmentCodeData's layout; jsonl: one file (default: jsonl for a .jsonl --out, else folders)",
     ),
     body: Path | None = typer.Option(
         None, "--body", help="body measurements YAML (GarmentCode's schema); default mean_all"
@@ -422,6 +424,12 @@ def sample(
 
     if num < 1:
         _fail(f"--num: must be at least 1, got {num}")
+    if fmt is None:
+        fmt = SampleFormat.jsonl if out.suffix.lower() == ".jsonl" else SampleFormat.folders
+    if fmt is SampleFormat.folders and out.suffix.lower() == ".jsonl":
+        _fail(
+            f"{out}: --format folders writes a folder; drop the .jsonl suffix or use --format jsonl"
+        )
     if fmt is SampleFormat.jsonl and out.suffix.lower() != ".jsonl":
         _fail(f"{out}: --format jsonl writes one .jsonl file; give a path ending in .jsonl")
     if fmt is SampleFormat.folders and out.exists() and not out.is_dir():
