@@ -710,8 +710,18 @@ def test_panel_without_move(tok, skirt, clean):
     assert _stitch_keys(d.pattern) == _stitch_keys(clean.pattern)
 
 
-@pytest.mark.parametrize("edges", [[], ["<pattern_cmd_CLINE>"], ["<pattern_cmd_LINE>"]])
-def test_panel_with_fewer_than_two_edges_is_dropped(tok, skirt, clean, edges):
+@pytest.mark.parametrize(
+    "edges",
+    [
+        [],
+        ["<pattern_cmd_CLINE>"],
+        ["<pattern_cmd_LINE>"],
+        ["<pattern_cmd_LINE>", "<pattern_cmd_CLINE>"],
+    ],
+)
+def test_panel_with_fewer_than_three_edges_is_dropped(tok, skirt, clean, edges):
+    """The grammar's minimum is two edges and the closing one; a decoded panel with
+    fewer (a 2-vertex panel) would not be drawable or valid."""
     toks = _split(skirt)
     extra = [(tok.id(V.PANEL_START), _zero())]
     extra += [(i, _zero()) for i in tok.name_ids("pocket")]
@@ -1146,3 +1156,8 @@ def test_grammar_step_speed(tok, grammar, bases):
         assert state.done
     us = (time.perf_counter() - t0) / steps * 1e6
     print(f"\ngrammar: {us:.2f} us per allowed()+advance() step over {steps} steps")
+
+
+def test_an_empty_pattern_is_a_problem(tok):
+    d = _decode(tok, [(tok.id(V.PATTERN_START), _zero()), (tok.id(V.PATTERN_END), _zero())])
+    assert _codes(d) == ["empty_pattern"] and not d.pattern.panels

@@ -13,7 +13,8 @@ repaired in a stated way:
 ``empty_name``             the panel is named ``panel_<k>``
 ``duplicate_name``         the later panel gets a ``_<k>`` suffix
 ``panel_without_move``     no rotation, translation from the origin
-``too_few_edges``          the panel (under 2 edges) is dropped
+``too_few_edges``          the panel (under 3 edges, the grammar's minimum) is dropped
+``empty_pattern``          no usable panel: the pattern is empty
 ``panel_not_closed``       a straight closing edge back to vertex 0 is added
 ``edges_after_closing``    edges after the closing command are dropped
 ``missing_tag``            the edge is unstitched
@@ -420,11 +421,11 @@ def _decode(tok, ids, params) -> Decoded:
             problems.append(
                 Problem("duplicate_name", f"a second panel {base!r} is renamed {name!r}", raw.start)
             )
-        if len(raw.edges) < 2:
+        if len(raw.edges) < 3:  # the grammar's minimum: two edges and the closing one
             problems.append(
                 Problem(
                     "too_few_edges",
-                    f"{name}: {len(raw.edges)} edges; the panel is dropped",
+                    f"{name}: {len(raw.edges)} edges (3 at least); the panel is dropped",
                     raw.start,
                 )
             )
@@ -463,5 +464,7 @@ def _decode(tok, ids, params) -> Decoded:
         stitches.append(Stitch(StitchSide(pa, ea), StitchSide(pb, eb)))
     if params is None:  # one problem says it all; not one per token
         problems = [p for p in problems if p.code != "missing_parameters" or p.position is None]
+    if not panels:
+        problems.append(Problem("empty_pattern", "the stream holds no usable panel"))
     order = tuple(panels)
     return Decoded(Pattern(panels, tuple(stitches), order), problems)
