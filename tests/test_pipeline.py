@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 from typer.testing import CliRunner
@@ -113,3 +114,41 @@ def test_unreadable_picture_and_pattern(model_dir, tmp_path) -> None:
     assert r.exit_code == 2 and "broken.json" in r.output and "Traceback" not in r.output
     r = runner.invoke(app, ["generate", "--model", str(tmp_path), "--text", "a skirt"])
     assert r.exit_code == 2 and "not a saved AIpparel model" in r.output
+
+
+def test_a_repeated_panel_ends_the_pattern_cleanly() -> None:
+    """What generation does when the model starts a panel it already wrote: the
+    stream is cut before that panel, closed, and decodes with no problem."""
+    from aipparel.model.generation import end_before_last_panel
+    from aipparel.tokenizer import vocab as V
+
+    tok = PatternTokenizer(build_text_tokenizer())
+    skirt = flared_skirt()
+    enc = tok.encode(skirt)
+    ids = [int(t) for t in enc.ids]
+    params = [row for row in enc.params]
+    end = ids.index(tok.id(V.PATTERN_END))
+    body, tail = ids[:end], ids[end:]
+    # the model goes on: a panel that repeats the first name and opens a stitch tag
+    first = body.index(tok.id(V.PANEL_START))
+    name_end = body.index(tok.id(V.MOVE), first)
+    repeat = body[first:name_end] + [
+        tok.id(V.MOVE),
+        tok.id("<pattern_cmd_LINE>"),
+        tok.id("<stitch_tag_107>"),
+    ]
+    ids2 = body + repeat
+    params2 = params[:end] + [np.zeros(V.N_CHANNELS)] * len(repeat)
+    eos = tok.text.eos_token_id
+    cut_ids, cut_params = end_before_last_panel(tok, ids2, params2, eos)
+    assert cut_ids[: len(body)] == body and cut_ids[len(body)] == tok.id(V.PATTERN_END)
+    assert len(cut_ids) == len(cut_params)
+    d = tok.decode(np.array(cut_ids), np.stack(cut_params))
+    assert not d.problems and d.pattern.same_as(tok.decode(enc.ids, enc.params).pattern)
+    # a tag whose partner was in the dropped panel is left unstitched
+    tag = tok.id("<stitch_tag_106>")
+    lone = body + [tok.id(V.PANEL_START)]
+    k = max(i for i, t in enumerate(body) if t in {tok.id(x) for x in V.STITCH_TAGS})
+    lone[k] = tag
+    out, _ = end_before_last_panel(tok, lone, params[: len(lone)], eos)
+    assert tag not in out and tok.id(V.STITCH_NULL) in out

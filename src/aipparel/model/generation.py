@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from aipparel.tokenizer import vocab as V
-from aipparel.tokenizer.grammar import PatternGrammar
+from aipparel.tokenizer.grammar import NAME, PatternGrammar
 
 
 @dataclass
@@ -77,6 +77,24 @@ def _channel_mask(model, token: torch.Tensor) -> torch.Tensor:
     return out
 
 
+def end_before_last_panel(tok, ids: list[int], params: list, eos_id: int | None):
+    """The generated tokens (and their values) cut before the last
+    ``<panel_start>`` and closed with ``<pattern_end>`` (and EOS): stitch tags
+    left with one use become "no stitch", so that the stream decodes cleanly."""
+    start = tok.id(V.PANEL_START)
+    if start not in ids:
+        return ids, params
+    cut = len(ids) - 1 - ids[::-1].index(start)
+    ids, params = list(ids[:cut]), list(params[:cut])
+    tags = {tok.id(t) for t in V.STITCH_TAGS}
+    uses = {t: ids.count(t) for t in set(ids) if t in tags}
+    null = tok.id(V.STITCH_NULL)
+    ids = [null if uses.get(t) == 1 else t for t in ids]
+    tail = [tok.id(V.PATTERN_END)] + ([eos_id] if eos_id is not None else [])
+    zero = np.zeros(V.N_CHANNELS, dtype=np.float32)
+    return ids + tail, params + [zero] * len(tail)
+
+
 def generate(
     model,
     prompts,
@@ -88,7 +106,14 @@ def generate(
     pixel_values,
     use_cache,
     texts=None,
+    stop_on_repeat=True,
 ):
+    """See :meth:`AIpparelModel.generate`. ``stop_on_repeat`` (constrained
+    decoding only): when the model finishes the name of a new panel with a name
+    it has already written (it would emit MOVE where the grammar, which forbids
+    repeated names, makes the name go on), the garment is taken as complete: the
+    panel just opened is dropped, stitch tags left without their partner become
+    "no stitch", and the pattern ends there."""
     device = next(model.parameters()).device
     tok = model.tokenizer
     text = tok.text
@@ -131,7 +156,26 @@ def generate(
     new_ids: list[list[int]] = [[] for _ in range(b)]
     new_params: list[list[np.ndarray]] = [[] for _ in range(b)]
     all_embeds = embeds
+    move_id, panel_start_id = tok.id(V.MOVE), tok.id(V.PANEL_START)
     for _step in range(max_new_tokens):
+        if states is not None and stop_on_repeat:
+            wanted = logits.argmax(-1)
+            for i in range(b):
+                st = states[i]
+                if (
+                    not done[i]
+                    and st.state == NAME
+                    and st.name
+                    and tuple(st.name) in st.names
+                    and int(wanted[i]) == move_id
+                    and panel_start_id in new_ids[i]
+                ):
+                    new_ids[i], new_params[i] = end_before_last_panel(
+                        tok, new_ids[i], new_params[i], eos_id
+                    )
+                    done[i] = True
+            if done.all():
+                break
         if states is not None:
             left = max_new_tokens - _step
             mask = torch.from_numpy(

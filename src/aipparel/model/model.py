@@ -417,11 +417,14 @@ class AIpparelModel(nn.Module):
         pixel_values=None,
         use_cache: bool = True,
         texts: list[str] | None = None,
+        stop_on_repeat: bool = True,
     ) -> list:
         """Patterns for a batch of prompts (``prompts.Example`` values built by
         ``build_prompt``). Greedy when ``temperature`` is 0, else temperature / top-p
         sampling. Left padding; results equal batch-1 ones. ``texts``: each
-        prompt's text for the sentence encoder (models with one)."""
+        prompt's text for the sentence encoder (models with one).
+        ``stop_on_repeat``: end a pattern when the model starts a panel whose
+        name it has already written (constrained decoding)."""
         from aipparel.model.generation import generate
 
         return generate(
@@ -435,6 +438,7 @@ class AIpparelModel(nn.Module):
             pixel_values,
             use_cache,
             texts,
+            stop_on_repeat,
         )
 
     # ------------------------------------------------------------------ save / load
