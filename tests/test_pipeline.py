@@ -128,7 +128,7 @@ def test_a_repeated_panel_ends_the_pattern_cleanly() -> None:
     ids = [int(t) for t in enc.ids]
     params = [row for row in enc.params]
     end = ids.index(tok.id(V.PATTERN_END))
-    body, tail = ids[:end], ids[end:]
+    body = ids[:end]
     # the model goes on: a panel that repeats the first name and opens a stitch tag
     first = body.index(tok.id(V.PANEL_START))
     name_end = body.index(tok.id(V.MOVE), first)
