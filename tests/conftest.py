@@ -58,3 +58,29 @@ def assert_same_labels(rec_id: str, pred, gt) -> None:
         assert p.label == g.label, (rec_id, name)
         assert [e.label for e in p.edges] == [e.label for e in g.edges], (rec_id, name)
         assert [e.kind for e in p.edges] == [e.kind for e in g.edges], (rec_id, name)
+
+
+@pytest.fixture(scope="session")
+def tiny_model_dir(tmp_path_factory) -> Path:
+    """A saved, untrained AIpparel model small enough for tests (32 wide, 1
+    layer), with the picture and sentence encoders of the shipped one."""
+    import torch
+
+    from aipparel.model import (
+        AIpparelConfig,
+        AIpparelModel,
+        add_image_token,
+        add_text_token,
+        small_llama,
+    )
+    from aipparel.tokenizer import PatternTokenizer, build_text_tokenizer
+
+    text = build_text_tokenizer()
+    add_image_token(text)
+    add_text_token(text)
+    tok = PatternTokenizer(text)
+    torch.manual_seed(0)
+    cfg = AIpparelConfig(hidden_size=32, image_encoder="efficientnet-lite0", image_size=64,
+                         text_encoder="all-minilm-l6-v2")  # fmt: skip
+    model = AIpparelModel(small_llama(tok, hidden=32, layers=1, heads=2), tok, cfg)
+    return model.save_pretrained(tmp_path_factory.mktemp("m") / "tiny")

@@ -157,28 +157,8 @@ def test_requests_arriving_together_share_batches(garment) -> None:
     assert max(app.state.batcher.batches) > 1  # at least one batch held several requests
 
 
-def test_a_real_tiny_model_through_the_api(tmp_path) -> None:
-    import torch
-
-    from aipparel.model import (
-        AIpparelConfig,
-        AIpparelModel,
-        add_image_token,
-        add_text_token,
-        small_llama,
-    )
-    from aipparel.tokenizer import PatternTokenizer, build_text_tokenizer
-
-    text = build_text_tokenizer()
-    add_image_token(text)
-    add_text_token(text)
-    tok = PatternTokenizer(text)
-    torch.manual_seed(0)
-    cfg = AIpparelConfig(hidden_size=32, image_encoder="efficientnet-lite0", image_size=64,
-                         text_encoder="all-minilm-l6-v2")  # fmt: skip
-    folder = AIpparelModel(
-        small_llama(tok, hidden=32, layers=1, heads=2), tok, cfg
-    ).save_pretrained(tmp_path / "tiny")
+def test_a_real_tiny_model_through_the_api(tiny_model_dir) -> None:
+    folder = tiny_model_dir
     client = fastapi_testclient.TestClient(create_app(model=folder, max_new_tokens=24))
     assert client.get("/health").json()["model_available"]
     buf = io.BytesIO()

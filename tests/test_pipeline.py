@@ -8,19 +8,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import torch
 from typer.testing import CliRunner
 
 import aipparel
 from aipparel.cli import app
 from aipparel.demo import flared_skirt
-from aipparel.model import (
-    AIpparelConfig,
-    AIpparelModel,
-    add_image_token,
-    add_text_token,
-    small_llama,
-)
 from aipparel.model.generation import Generated
 from aipparel.model.pipeline import GenerateError, generate
 from aipparel.tokenizer import PatternTokenizer, build_text_tokenizer
@@ -29,16 +21,8 @@ runner = CliRunner()
 
 
 @pytest.fixture(scope="module")
-def model_dir(tmp_path_factory) -> Path:
-    text = build_text_tokenizer()
-    add_image_token(text)
-    add_text_token(text)
-    tok = PatternTokenizer(text)
-    torch.manual_seed(0)
-    cfg = AIpparelConfig(hidden_size=32, image_encoder="efficientnet-lite0", image_size=64,
-                         text_encoder="all-minilm-l6-v2")  # fmt: skip
-    model = AIpparelModel(small_llama(tok, hidden=32, layers=1, heads=2), tok, cfg)
-    return model.save_pretrained(tmp_path_factory.mktemp("m") / "tiny")
+def model_dir(tiny_model_dir) -> Path:
+    return tiny_model_dir
 
 
 def test_every_task_from_its_inputs(model_dir, tmp_path) -> None:
