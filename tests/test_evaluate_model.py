@@ -165,3 +165,18 @@ def test_bad_input_is_one_line(built, tmp_path) -> None:
         r = runner.invoke(app, args)
         assert r.exit_code != 0 and msg in r.output, (args, r.output)
         assert "Traceback" not in r.output
+
+
+def test_baselines_can_draw_on_another_build(built, tmp_path) -> None:
+    """--index-data: retrieval and mean-garment answer from another build's train
+    split (the training build, when --data is a separately built test set)."""
+    out = tmp_path / "indexed"
+    r = runner.invoke(app, ["evaluate-model", "--baseline", "retrieval", "--data", str(built),
+                            "--index-data", str(built), "--split", "train", "--limit", "2",
+                            "--task", "image", "--out", str(out)])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    m = json.loads((out / "report.json").read_text())["tasks"]["image"]["project"]["metrics"]
+    assert m["accuracy"] == 1.0  # the index holds these very samples
+    r = runner.invoke(app, ["evaluate-model", "--baseline", "mean-garment", "--data", str(built),
+                            "--index-data", str(tmp_path), "--out", str(out)])  # fmt: skip
+    assert r.exit_code == 2 and "--index-data" in r.output and "not a built dataset" in r.output

@@ -637,6 +637,11 @@ def evaluate_model_command(
     index_limit: int | None = typer.Option(
         None, "--index-limit", help="retrieval: index only the first N training garments"
     ),
+    index_data: Path | None = typer.Option(
+        None,
+        "--index-data",
+        help="retrieval, mean-garment: the built dataset whose train split they draw on (default --data; give the training build when --data is a separately built test set)",
+    ),
     prompts: Path | None = typer.Option(
         None, "--prompts", help="also score hand-written prompts (JSON Lines with expectations)"
     ),
@@ -673,6 +678,9 @@ def evaluate_model_command(
         _fail(f"{data}: not a built dataset (no data/ folder)")
     if prompts is not None and not prompts.is_file():
         _fail(f"--prompts: {prompts}: no such file")
+    index_data = index_data or data
+    if not (index_data / "data").is_dir():
+        _fail(f"--index-data: {index_data}: not a built dataset (no data/ folder)")
     warnings.simplefilter("ignore")
     label = baseline or (model.name if model.name != "final" else model.parent.name)
     out = out or Path("out") / "eval" / label
@@ -694,12 +702,12 @@ def evaluate_model_command(
         elif baseline == "copy-source":
             predictor = H.CopySource()
         else:
-            train_rows = list(read_dataset(data, split="train"))
+            train_rows = list(read_dataset(index_data, split="train"))
             if baseline == "mean-garment":
                 predictor = H.MeanGarment(train_rows)
             else:
                 predictor = H.RetrievalBaseline(
-                    train_rows, cache=data / ".features", index_limit=index_limit,
+                    train_rows, cache=index_data / ".features", index_limit=index_limit,
                     progress=say,
                 )  # fmt: skip
         last = {}

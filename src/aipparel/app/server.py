@@ -127,16 +127,14 @@ def _findings(pattern) -> list[dict]:
     return [f.to_dict() for f in validate(pattern)]
 
 
-def _svg_text(pattern, markings: bool = False) -> str | None:
-    """The flat drawing as SVG text (faults in red when the pattern is invalid)."""
+def _svg_text(pattern, findings) -> str | None:
+    """The flat drawing with panel names as SVG text; the errors among
+    ``findings`` (the pattern's validation) drawn in red."""
     from aipparel.pattern.render import build_scene, write_svg
-    from aipparel.pattern.validate import validate
 
-    faults = [f for f in validate(pattern) if f.severity == "error"]
+    faults = [f for f in findings if f.severity == "error"]
     try:
-        scene = build_scene(
-            pattern, "flat", names=not markings, markings=markings, faults=faults or None
-        )
+        scene = build_scene(pattern, "flat", names=True, faults=faults or None)
         with tempfile.TemporaryDirectory() as d:
             path = write_svg(scene, Path(d) / "p.svg", width=900)
             return path.read_text(encoding="utf-8")
@@ -446,7 +444,7 @@ def _answers(results: list) -> list[dict]:
             "valid": g.valid,
             "decodable": g.decodable,
             "findings": [f.to_dict() for f in g.findings],
-            "svg": _svg_text(g.pattern) if g.pattern.panels else None,
+            "svg": _svg_text(g.pattern, g.findings) if g.pattern.panels else None,
         }
         for g in results
     ]

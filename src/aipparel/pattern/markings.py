@@ -273,18 +273,6 @@ def _notch_at(point: np.ndarray, sew: np.ndarray, cut: np.ndarray, normals: np.n
     return Notch(np.asarray(point, dtype=float), inward, edge)
 
 
-def _halfway(line: np.ndarray) -> np.ndarray:
-    seg = np.hypot(*np.diff(line, axis=0).T)
-    total = seg.sum()
-    if total == 0:
-        return line[0]
-    cum = np.concatenate([[0.0], np.cumsum(seg)])
-    k = min(int(np.searchsorted(cum, total / 2)) - 1, len(seg) - 1)
-    k = max(k, 0)
-    t = (total / 2 - cum[k]) / seg[k] if seg[k] > 0 else 0.0
-    return line[k] + t * (line[k + 1] - line[k])
-
-
 def pieces(
     pattern: Pattern,
     seam_allowance: float = 0.0,
@@ -328,7 +316,7 @@ def pieces(
             for i in sorted(piece.stitched):
                 if i < len(edges):
                     line = edges[i]
-                    points += [(line[0], i), (_halfway(line), i), (line[-1], i)]
+                    points += [(line[0], i), (_at_fraction(line, 0.5)[0], i), (line[-1], i)]
             kept: list[tuple[np.ndarray, int]] = []
             for p, i in points:
                 if all(np.linalg.norm(p - q) > 0.1 for q, _ in kept):
