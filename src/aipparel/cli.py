@@ -944,6 +944,51 @@ def train_command(
     )
 
 
+@app.command("train-planner")
+def train_planner_command(
+    model: Path = typer.Argument(
+        ..., help="a saved AIpparel model folder (the planner is written there)"
+    ),
+    data: list[Path] = typer.Option(
+        ..., "--data", help="built dataset folders (their train and validation splits)"
+    ),
+    epochs: int = typer.Option(12, "--epochs", help="passes over the training samples"),
+    batch_size: int = typer.Option(256, "--batch-size"),
+    lr: float = typer.Option(2e-3, "--lr", help="peak learning rate (cosine decay)"),
+    seed: int = typer.Option(0, "--seed"),
+) -> None:
+    """Train MODEL's garment planner (which panels, how many edges each) on the
+    frozen features cached beside the data, and save it into MODEL with
+    planner_report.json."""
+    from aipparel.model.model import CONFIG_NAME
+
+    if not (model / CONFIG_NAME).is_file():
+        _fail(f"{model}: not a saved AIpparel model (no {CONFIG_NAME})")
+    for folder in data:
+        if not (folder / "data").is_dir():
+            _fail(f"--data: {folder} is not a built dataset (no data/ folder)")
+    if epochs < 1 or batch_size < 1 or lr <= 0:
+        _fail("--epochs and --batch-size must be >= 1 and --lr > 0")
+    from aipparel.train.planner import REPORT, train_planner
+
+    _quiet_transformers()
+    report = train_planner(
+        model,
+        data,
+        epochs=epochs,
+        batch_size=batch_size,
+        lr=lr,
+        seed=seed,
+        log=lambda m: typer.echo(m, err=True),
+    )
+    v = report["validation"]["all"]
+    typer.echo(
+        f"planner saved in {model} ({report['parameters']:,} parameters, {report['seconds']:.0f} s); "
+        f"validation: panel set {v['set']}%, #Panel {v['count']}%, #Edge {v['edges']}%, "
+        f"Accuracy {v['accuracy']}%; report {model / REPORT}"
+    )
+
+
 @data_app.command("check")
 def data_check(
     folder: Path = typer.Argument(..., help="a dataset folder written by `aipparel data build`"),

@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from aipparel.tokenizer import vocab as V
-from aipparel.tokenizer.grammar import NAME, PatternGrammar
+from aipparel.tokenizer.grammar import EDGED, MOVED, NAME, PANELS, PATTERN, PatternGrammar
 
 
 @dataclass
@@ -85,7 +85,12 @@ def end_before_last_panel(tok, ids: list[int], params: list, eos_id: int | None)
     if start not in ids:
         return ids, params
     cut = len(ids) - 1 - ids[::-1].index(start)
-    ids, params = list(ids[:cut]), list(params[:cut])
+    return close_pattern(tok, list(ids[:cut]), list(params[:cut]), eos_id)
+
+
+def close_pattern(tok, ids: list[int], params: list, eos_id: int | None):
+    """The generated tokens (after a ``<panel_end>``) closed with ``<pattern_end>``
+    (and EOS), stitch tags left with one use turned into "no stitch"."""
     tags = {tok.id(t) for t in V.STITCH_TAGS}
     uses = {t: ids.count(t) for t in set(ids) if t in tags}
     null = tok.id(V.STITCH_NULL)
@@ -93,6 +98,87 @@ def end_before_last_panel(tok, ids: list[int], params: list, eos_id: int | None)
     tail = [tok.id(V.PATTERN_END)] + ([eos_id] if eos_id is not None else [])
     zero = np.zeros(V.N_CHANNELS, dtype=np.float32)
     return ids + tail, params + [zero] * len(tail)
+
+
+class PlanFollower:
+    """Keeps one sequence to its plan (a list of (panel name, edge count)): the
+    planned panels in order, each name spelled as planned, each panel closed by
+    its planned edge, and the pattern ended after the last. Only the stitch tags,
+    the edge kinds and every value are left to the model."""
+
+    def __init__(self, tok, plan: list[tuple[str, int]]):
+        self.tok = tok
+        self.plan = [(tok.name_ids(n), max(3, int(e))) for n, e in plan]
+        self.k = 0  # the panel being written (or next)
+        self.pos = -1  # tokens of its name written (-1: not in a name)
+        self.edges = 0
+        self.start, self.move = tok.id(V.PANEL_START), tok.id(V.MOVE)
+        self.panel_end = tok.id(V.PANEL_END)
+        self.open_ids = [tok.id(c) for c, _ in V.EDGE_COMMANDS.values()]
+        self.close_ids = [tok.id(c) for _, c in V.EDGE_COMMANDS.values()]
+        self._edge_set = set(self.open_ids) | set(self.close_ids)
+
+    @property
+    def finished(self) -> bool:
+        return self.k >= len(self.plan)
+
+    def mask(self, state: int, allowed: np.ndarray) -> np.ndarray:
+        """``allowed`` (the grammar's mask) narrowed to what the plan permits; the
+        grammar's own mask where the two share nothing."""
+        want: list[int] | None = None
+        if state in (PATTERN, PANELS) and not self.finished:
+            want = [self.start]
+        elif state == NAME and not self.finished:
+            name = self.plan[self.k][0]
+            want = [name[self.pos]] if self.pos < len(name) else [self.move]
+        elif state in (MOVED, EDGED) and not self.finished:
+            planned = self.plan[self.k][1]
+            want = self.close_ids if self.edges >= planned - 1 else self.open_ids
+        if want is None:
+            return allowed
+        out = np.zeros_like(allowed)
+        idx = [w for w in want if w < len(allowed)]
+        out[idx] = allowed[idx]
+        return out if out.any() else allowed
+
+    def advance(self, token: int) -> None:
+        if token == self.start:
+            self.pos, self.edges = 0, 0
+        elif token == self.move:
+            self.pos = -1
+        elif self.pos >= 0:
+            self.pos += 1
+        elif token in self._edge_set:
+            self.edges += 1
+        elif token == self.panel_end:
+            self.k += 1
+
+
+def plans_for(model, prompts, encoder_features, text_features, text_mask):
+    """The model's planner's plan for every prompt (None where the model has none)."""
+    planner = getattr(model, "planner", None)
+    if planner is None:
+        return None
+    from aipparel.model.planner import plan_inputs, pooled_text, prompt_source_items
+
+    cfg = planner.config
+    imgs, rests = [], []
+    for i, p in enumerate(prompts):
+        image = None
+        if encoder_features is not None and len(p.image_positions):
+            image = encoder_features[i].float().cpu().numpy()
+        text = None
+        if text_features is not None and p.text_positions is not None:
+            real = text_features[i][text_mask[i]].float().cpu().numpy()
+            text = pooled_text(real)
+        source = prompt_source_items(model.tokenizer, p.input_ids, p.source_span)
+        img, rest = plan_inputs(cfg, image, text, source)
+        imgs.append(img)
+        rests.append(rest)
+    device = next(planner.parameters()).device
+    return planner.plan(
+        torch.from_numpy(np.stack(imgs)).to(device), torch.from_numpy(np.stack(rests)).to(device)
+    )
 
 
 def generate(
@@ -107,13 +193,20 @@ def generate(
     use_cache,
     texts=None,
     stop_on_repeat=True,
+    plans="auto",
 ):
     """See :meth:`AIpparelModel.generate`. ``stop_on_repeat`` (constrained
     decoding only): when the model finishes the name of a new panel with a name
     it has already written (it would emit MOVE where the grammar, which forbids
     repeated names, makes the name go on), the garment is taken as complete: the
     panel just opened is dropped, stitch tags left without their partner become
-    "no stitch", and the pattern ends there."""
+    "no stitch", and the pattern ends there.
+
+    ``plans`` (constrained decoding only): per prompt a list of (panel name, edge
+    count) to write (:class:`PlanFollower`), None for none, or ``"auto"``: the
+    model's planner's (:mod:`aipparel.model.planner`) where it has one. A planned
+    sequence ends after its last planned panel (``stop_on_repeat`` does not apply).
+    """
     device = next(model.parameters()).device
     tok = model.tokenizer
     text = tok.text
@@ -144,8 +237,22 @@ def generate(
         if texts is None or len(texts) != b:
             raise ValueError("prompts with <text> placeholders need their texts (texts=[...])")
         text_features, text_mask = model.text_tower(list(texts))
+    encoder_features = None
+    if pixel_values is not None and getattr(model, "vision", None) is not None:
+        encoder_features = model.vision(pixel_values.to(device))
+    if isinstance(plans, str):
+        plans = plans_for(model, prompts, encoder_features, text_features, text_mask)
+    followers = None
+    if grammar is not None and plans is not None:
+        followers = [None if p is None else PlanFollower(tok, p) for p in plans]
     embeds = model.embed(
-        ids, params, pmask, pixel_values, text_features=text_features, text_mask=text_mask
+        ids,
+        params,
+        pmask,
+        None if encoder_features is not None else pixel_values,
+        encoder_features=encoder_features,
+        text_features=text_features,
+        text_mask=text_mask,
     )
     positions = (attn.cumsum(-1) - 1).clamp(min=0)
     out = model._backbone(embeds, attn, positions, use_cache=use_cache)
@@ -158,12 +265,23 @@ def generate(
     all_embeds = embeds
     move_id, panel_start_id = tok.id(V.MOVE), tok.id(V.PANEL_START)
     for _step in range(max_new_tokens):
+        if followers is not None:
+            for i in range(b):
+                f = followers[i]
+                if not done[i] and f is not None and f.finished and states[i].state == PANELS:
+                    new_ids[i], new_params[i] = close_pattern(
+                        tok, new_ids[i], new_params[i], eos_id
+                    )
+                    done[i] = True
+            if done.all():
+                break
         if states is not None and stop_on_repeat:
             wanted = logits.argmax(-1)
             for i in range(b):
                 st = states[i]
                 if (
                     not done[i]
+                    and (followers is None or followers[i] is None)
                     and st.state == NAME
                     and st.name
                     and tuple(st.name) in st.names
@@ -178,11 +296,15 @@ def generate(
                 break
         if states is not None:
             left = max_new_tokens - _step
-            mask = torch.from_numpy(
-                np.stack(
-                    [s.finishing() if left <= s.finishing_cost() else s.allowed() for s in states]
-                )
-            ).to(device)
+            rows = []
+            for i, s in enumerate(states):
+                if left <= s.finishing_cost():
+                    rows.append(s.finishing())
+                elif followers is not None and followers[i] is not None:
+                    rows.append(followers[i].mask(s.state, s.allowed()))
+                else:
+                    rows.append(s.allowed())
+            mask = torch.from_numpy(np.stack(rows)).to(device)
             logits = logits.masked_fill(~mask[:, : logits.shape[-1]], float("-inf"))
         nxt = _sample(logits, temperature, top_p, gen).to(device)
         nxt = torch.where(done, torch.full_like(nxt, pad_id), nxt)
@@ -196,6 +318,8 @@ def generate(
             new_params[i].append(values[i].cpu().numpy())
             if states is not None:
                 states[i].advance(t)
+            if followers is not None and followers[i] is not None:
+                followers[i].advance(t)
             if t == eos_id:
                 done[i] = True
         if done.all():

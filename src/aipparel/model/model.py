@@ -167,6 +167,7 @@ class AIpparelModel(nn.Module):
                 self.config.image_size, self.config.image_pool
             )
         self.text_tower = None
+        self.planner = None  # the garment planner (aipparel.model.planner), where one is saved
         self.text_projector = None
         self.text_token_id = None
         if self.config.text_encoder is not None:
@@ -418,13 +419,16 @@ class AIpparelModel(nn.Module):
         use_cache: bool = True,
         texts: list[str] | None = None,
         stop_on_repeat: bool = True,
+        plans="auto",
     ) -> list:
         """Patterns for a batch of prompts (``prompts.Example`` values built by
         ``build_prompt``). Greedy when ``temperature`` is 0, else temperature / top-p
         sampling. Left padding; results equal batch-1 ones. ``texts``: each
         prompt's text for the sentence encoder (models with one).
         ``stop_on_repeat``: end a pattern when the model starts a panel whose
-        name it has already written (constrained decoding)."""
+        name it has already written (constrained decoding). ``plans``: per prompt
+        the (panel name, edge count) list to write, or ``"auto"``: this model's
+        planner's where it has one (:mod:`aipparel.model.planner`)."""
         from aipparel.model.generation import generate
 
         return generate(
@@ -439,6 +443,7 @@ class AIpparelModel(nn.Module):
             use_cache,
             texts,
             stop_on_repeat,
+            plans,
         )
 
     # ------------------------------------------------------------------ save / load
@@ -466,6 +471,8 @@ class AIpparelModel(nn.Module):
         self.tokenizer.text.save_pretrained(path / "tokenizer")
         self.tokenizer.stats.save(path / "stats.json")
         save_file(self.heads_state(), str(path / HEADS_NAME))
+        if getattr(self, "planner", None) is not None:
+            self.planner.save(path)
         cfg = asdict(self.config)
         cfg["stitch_seed"] = self.tokenizer.stitch_seed
         (path / CONFIG_NAME).write_text(json.dumps(cfg, indent=2) + "\n")
@@ -505,6 +512,12 @@ class AIpparelModel(nn.Module):
         for name in model._own_parts():
             part = {k[len(name) + 1 :]: v for k, v in state.items() if k.startswith(name + ".")}
             getattr(model, name).load_state_dict(part)
+        from aipparel.model.planner import Planner
+
+        planner = Planner.load(path)
+        if planner is not None:
+            planner.requires_grad_(False)
+            model.planner = planner
         model.eval()
         return model
 

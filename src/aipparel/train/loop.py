@@ -188,12 +188,16 @@ def _git_commit() -> str | None:
         return None
 
 
-def _feature_cache(cfg: TrainConfig, name: str) -> Path:
+def feature_folder(shards, feature_cache, name: str) -> Path:
     """Where a frozen encoder's features are kept: ``name`` (the encoder and its
-    input size) under ``data.feature_cache``, or under ``.features`` beside the
-    first dataset."""
-    root = Path(cfg.data.feature_cache) if cfg.data.feature_cache else None
-    return (root or Path(cfg.data.shards[0]) / ".features") / name
+    input size) under ``feature_cache``, or under ``.features`` beside the first
+    dataset of ``shards``."""
+    root = Path(feature_cache) if feature_cache else None
+    return (root or Path(shards[0]) / ".features") / name
+
+
+def _feature_cache(cfg: TrainConfig, name: str) -> Path:
+    return feature_folder(cfg.data.shards, cfg.data.feature_cache, name)
 
 
 def _checkpoints(out: Path) -> list[tuple[int, Path]]:

@@ -1,0 +1,240 @@
+"""The garment planner: which panels a garment has and how many edges each, read
+from the same frozen features the decoder reads. Generation then writes exactly
+that plan (:func:`aipparel.model.generation.generate` with a planned model).
+
+Why a planner: the small decoder writes recognisable panels, but on its own it
+does not know when a garment is complete. Trained on 51,200 samples it wrote the
+right number of panels for 2.5 to 5% of the test split, going on with sleeves
+and skirt panels the garment does not have. Which of the 75 GarmentCodeData
+panel classes a garment has, and how many edges each, is a classification that a
+small network learns in minutes from the cached encoder features; the decoder
+keeps the part that needs it: the geometry, the stitches and the placement of
+every planned panel.
+
+One input vector per sample, each part zero where the sample has none:
+
+- the picture: the 4 x 4 EfficientNet-Lite0 grid, each cell through a shared
+  linear map to 64 channels, flattened;
+- the text (description, occasion or instruction): the frozen sentence
+  encoder's token states, their mean and their maximum over the real tokens;
+- an edit's source pattern: per panel class, present or not, and its edge count
+  / 16;
+- three flags: a picture, a text, a source.
+
+Out: per panel class a presence logit and logits over 0 to ``max_edges - 1``
+edges. The plan is the classes above ``threshold`` in the tokenizer's canonical
+order, each with its most likely edge count (at least 3).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from aipparel.tokenizer import vocab as V
+from aipparel.tokenizer.commands import PANEL_CLASSES, canonical_order
+
+__all__ = [
+    "PLANNER_CONFIG",
+    "PLANNER_WEIGHTS",
+    "Planner",
+    "PlannerConfig",
+    "plan_inputs",
+    "pooled_text",
+    "source_plan",
+    "target_arrays",
+]
+
+PLANNER_WEIGHTS = "planner.safetensors"
+PLANNER_CONFIG = "planner.json"
+SOURCE_EDGE_SCALE = 16.0
+
+
+@dataclass
+class PlannerConfig:
+    classes: tuple[str, ...] = tuple(PANEL_CLASSES)
+    max_edges: int = 40
+    image_cells: int = 16
+    image_dim: int = 1280
+    text_dim: int = 384
+    cell_dim: int = 64
+    hidden: int = 512
+    dropout: float = 0.1
+    threshold: float = 0.5
+
+    @property
+    def n(self) -> int:
+        return len(self.classes)
+
+    @property
+    def in_dim(self) -> int:
+        return self.image_cells * self.cell_dim + 2 * self.text_dim + 2 * self.n + 3
+
+
+class Planner(nn.Module):
+    """The network; :meth:`plan` turns its outputs into (name, edge count) lists."""
+
+    def __init__(self, config: PlannerConfig | None = None):
+        super().__init__()
+        self.config = c = config or PlannerConfig()
+        self.cell = nn.Linear(c.image_dim, c.cell_dim)
+        rest = c.in_dim - c.image_cells * c.cell_dim
+        self.body = nn.Sequential(
+            nn.Linear(c.image_cells * c.cell_dim + rest, c.hidden),
+            nn.GELU(),
+            nn.Dropout(c.dropout),
+            nn.Linear(c.hidden, c.hidden),
+            nn.GELU(),
+            nn.Dropout(c.dropout),
+        )
+        self.present = nn.Linear(c.hidden, c.n)
+        self.edges = nn.Linear(c.hidden, c.n * c.max_edges)
+
+    def forward(self, image: torch.Tensor, rest: torch.Tensor):
+        """``image`` (B, cells, image_dim), ``rest`` (B, in_dim - cells * cell_dim):
+        (presence logits (B, n), edge logits (B, n, max_edges))."""
+        c = self.config
+        x = torch.cat([self.cell(image).flatten(1), rest], dim=-1)
+        h = self.body(x)
+        return self.present(h), self.edges(h).view(-1, c.n, c.max_edges)
+
+    @torch.no_grad()
+    def plan(self, image: torch.Tensor, rest: torch.Tensor) -> list[list[tuple[str, int]]]:
+        """Per sample, the planned panels in canonical order with their edge counts."""
+        was = self.training
+        self.eval()
+        present, edges = self(image, rest)
+        self.train(was)
+        c = self.config
+        prob = torch.sigmoid(present)
+        counts = edges[..., 3:].argmax(-1) + 3
+        out = []
+        for b in range(prob.shape[0]):
+            keep = (prob[b] >= c.threshold).nonzero(as_tuple=True)[0].tolist()
+            if not keep:  # never an empty garment: the most likely class alone
+                keep = [int(prob[b].argmax())]
+            names = canonical_order([c.classes[i] for i in keep])
+            index = {n: i for i, n in enumerate(c.classes)}
+            out.append([(n, int(counts[b, index[n]])) for n in names])
+        return out
+
+    # ------------------------------------------------------------------ save / load
+    def save(self, folder: str | os.PathLike) -> None:
+        from safetensors.torch import save_file
+
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        state = {k: v.detach().contiguous() for k, v in self.state_dict().items()}
+        tmp = folder / (PLANNER_WEIGHTS + ".tmp")
+        save_file(state, str(tmp))
+        os.replace(tmp, folder / PLANNER_WEIGHTS)
+        cfg = asdict(self.config)
+        cfg["classes"] = list(cfg["classes"])
+        (folder / PLANNER_CONFIG).write_text(json.dumps(cfg, indent=2) + "\n", encoding="utf-8")
+
+    @classmethod
+    def load(cls, folder: str | os.PathLike) -> Planner | None:
+        """The planner saved in ``folder``, or None where there is none."""
+        from safetensors.torch import load_file
+
+        folder = Path(folder)
+        if not (folder / PLANNER_WEIGHTS).exists():
+            return None
+        raw = json.loads((folder / PLANNER_CONFIG).read_text(encoding="utf-8"))
+        raw["classes"] = tuple(raw["classes"])
+        planner = cls(PlannerConfig(**raw))
+        planner.load_state_dict(load_file(str(folder / PLANNER_WEIGHTS)))
+        planner.eval()
+        return planner
+
+
+# --------------------------------------------------------------------------- inputs
+
+
+def pooled_text(states: np.ndarray) -> np.ndarray:
+    """(T, D) token states of one text -> (2D,) their mean and maximum."""
+    states = np.asarray(states, dtype=np.float32)
+    if len(states) == 0:
+        return np.zeros(2 * states.shape[-1], dtype=np.float32)
+    return np.concatenate([states.mean(0), states.max(0)])
+
+
+def source_plan(items) -> tuple[np.ndarray, np.ndarray]:
+    """(presence, edge count / 16) per class of a pattern given as (name, edge
+    count) pairs; names outside the classes are left out."""
+    index = {n: i for i, n in enumerate(PANEL_CLASSES)}
+    present = np.zeros(len(PANEL_CLASSES), dtype=np.float32)
+    edges = np.zeros(len(PANEL_CLASSES), dtype=np.float32)
+    for name, n_edges in items:
+        if name in index:
+            present[index[name]] = 1.0
+            edges[index[name]] = n_edges / SOURCE_EDGE_SCALE
+    return present, edges
+
+
+def plan_inputs(
+    config: PlannerConfig,
+    image: np.ndarray | None,
+    text: np.ndarray | None,
+    source: list[tuple[str, int]] | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """One sample's (image (cells, image_dim), rest) arrays: ``image`` the grid
+    features or None, ``text`` :func:`pooled_text` or None, ``source`` an edit's
+    (name, edge count) pairs or None."""
+    img = np.zeros((config.image_cells, config.image_dim), dtype=np.float32)
+    if image is not None:
+        img[:] = np.asarray(image, dtype=np.float32).reshape(config.image_cells, config.image_dim)
+    txt = np.zeros(2 * config.text_dim, dtype=np.float32) if text is None else text
+    present, edges = source_plan(source or [])
+    flags = np.array([image is not None, text is not None, source is not None], dtype=np.float32)
+    return img, np.concatenate([txt.astype(np.float32), present, edges, flags])
+
+
+def target_arrays(items, max_edges: int) -> tuple[np.ndarray, np.ndarray]:
+    """(presence (n,), edge count class (n,), -1 where absent) of a target pattern."""
+    index = {n: i for i, n in enumerate(PANEL_CLASSES)}
+    present = np.zeros(len(PANEL_CLASSES), dtype=np.float32)
+    edges = np.full(len(PANEL_CLASSES), -1, dtype=np.int64)
+    for name, n_edges in items:
+        if name in index:
+            present[index[name]] = 1.0
+            edges[index[name]] = min(int(n_edges), max_edges - 1)
+    return present, edges
+
+
+def pattern_items(pattern) -> list[tuple[str, int]]:
+    """A Pattern's (name, edge count) pairs."""
+    return [(name, len(p.edges)) for name, p in pattern.panels.items()]
+
+
+def prompt_source_items(tok, input_ids, span) -> list[tuple[str, int]] | None:
+    """The (name, edge count) pairs of the source pattern written in a prompt's
+    tokens ``input_ids[span[0]:span[1]]`` (an edit's), read from the tokens alone."""
+    if span is None:
+        return None
+    ids = [int(t) for t in np.asarray(input_ids)[span[0] : span[1]]]
+    start, move = tok.id(V.PANEL_START), tok.id(V.MOVE)
+    end_panel = tok.id(V.PANEL_END)
+    edge_ids = {tok.id(c) for c in V.COMMANDS if c != V.MOVE}
+    items: list[tuple[str, int]] = []
+    i = 0
+    while i < len(ids):
+        if ids[i] == start:
+            j = i + 1
+            while j < len(ids) and ids[j] != move:
+                j += 1
+            name = tok.text.decode(ids[i + 1 : j]).strip()
+            k, edges = j, 0
+            while k < len(ids) and ids[k] != end_panel:
+                edges += ids[k] in edge_ids
+                k += 1
+            items.append((name, edges))
+            i = k
+        i += 1
+    return items

@@ -1,0 +1,294 @@
+"""Training the garment planner (:mod:`aipparel.model.planner`) of a saved model.
+
+The planner reads the frozen encoders' features, which training has already
+cached beside the shards (``.features/``), so it trains on its own, after or
+beside the decoder, in minutes: ``aipparel train-planner MODEL_DIR --data
+out/gcdmm``. Every task's samples of the training split are used once per
+epoch; after each epoch the validation split is scored and the best epoch's
+weights are kept. The planner is written into ``MODEL_DIR`` with a report
+(``planner_report.json``).
+
+Figures, per task and over all (the validation split):
+
+- ``set``: the planned panel names are exactly the garment's;
+- ``count``: as many panels as the garment's (the paper's #Panel Acc);
+- ``edges``: the share of planned panels that the garment has with the planned
+  edge count (the paper's #Edge Acc);
+- ``accuracy``: ``count x edges`` (the paper's Accuracy).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from aipparel.model.planner import (
+    Planner,
+    PlannerConfig,
+    pattern_items,
+    plan_inputs,
+    pooled_text,
+    target_arrays,
+)
+from aipparel.model.tasks import IMAGE_TASKS, TASKS
+from aipparel.train.data import TrainingData
+
+__all__ = ["PlannerData", "planner_data", "score_plans", "train_planner"]
+
+REPORT = "planner_report.json"
+
+
+class PlannerData:
+    """A split's samples as arrays: per sample its task, its row's picture (an
+    index into ``images``, -1 for none), the rest of its input and its targets."""
+
+    def __init__(self, tasks, image_index, images, rest, present, edges, items):
+        self.tasks = np.asarray(tasks)
+        self.image_index = np.asarray(image_index, dtype=np.int64)
+        self.images = images  # (R, cells, dim) float16
+        self.rest = rest  # (S, rest) float32
+        self.present = present  # (S, n) float32
+        self.edges = edges  # (S, n) int64, -1 where absent
+        self.items = items  # per sample the target's (name, edge count) pairs
+
+    def __len__(self) -> int:
+        return len(self.tasks)
+
+    def batch(self, idx: np.ndarray):
+        img_idx = self.image_index[idx]
+        shape = (len(idx), *self.images.shape[1:])
+        img = np.zeros(shape, dtype=np.float32)
+        has = img_idx >= 0
+        if has.any():
+            img[has] = self.images[img_idx[has]].astype(np.float32)
+        return (
+            torch.from_numpy(img),
+            torch.from_numpy(self.rest[idx]),
+            torch.from_numpy(self.present[idx]),
+            torch.from_numpy(self.edges[idx]),
+        )
+
+
+def planner_data(
+    data: TrainingData, config: PlannerConfig, log: Callable[[str], None] = print
+) -> PlannerData:
+    """Every sample of every task of ``data`` (a :class:`TrainingData` with the
+    model's encoders and caches) as :class:`PlannerData`."""
+    rows = sorted({s.row for t in data.tasks for s in data.pools[t]})
+    images = None
+    image_rows: dict[int, int] = {}
+    if data.features is not None and any(t in IMAGE_TASKS for t in data.tasks):
+        wanted = sorted({s.row for t in data.tasks if t in IMAGE_TASKS for s in data.pools[t]})
+        parts = []
+        for start in range(0, len(wanted), 512):
+            part = wanted[start : start + 512]
+            parts.append(data.encoded(part).numpy().astype(np.float16))
+            log(f"  picture features {min(start + 512, len(wanted))}/{len(wanted)}")
+        images = np.concatenate(parts) if parts else None
+        image_rows = {r: i for i, r in enumerate(wanted)}
+    if images is None:
+        images = np.zeros((1, config.image_cells, config.image_dim), dtype=np.float16)
+    texts: dict[str, np.ndarray] = {}
+    if data.text_encoder is not None:
+        wanted_texts = sorted(
+            {
+                t
+                for task in data.tasks
+                for s in data.pools[task]
+                if (t := data.text_of(task, s)) is not None
+            }
+        )
+        for start in range(0, len(wanted_texts), 1024):
+            part = wanted_texts[start : start + 1024]
+            feats, mask = data.encoded_texts(part)
+            for j, t in enumerate(part):
+                texts[t] = pooled_text(feats[j][mask[j]].numpy())
+            log(f"  text features {min(start + 1024, len(wanted_texts))}/{len(wanted_texts)}")
+    del rows
+    tasks, image_index, rest, present, edges, items = [], [], [], [], [], []
+    for task in data.tasks:
+        for s in data.pools[task]:
+            text = data.text_of(task, s)
+            source = pattern_items(data._pattern(s.row)) if task == "edit" else None
+            answer = data._pattern(s.row, s.edit) if task == "edit" else data._pattern(s.row)
+            _, r = plan_inputs(config, None, None if text is None else texts[text], source)
+            r[-3] = float(task in IMAGE_TASKS)  # the picture flag (its features come by index)
+            target = pattern_items(answer)
+            p, e = target_arrays(target, config.max_edges)
+            tasks.append(task)
+            image_index.append(image_rows.get(s.row, -1) if task in IMAGE_TASKS else -1)
+            rest.append(r)
+            present.append(p)
+            edges.append(e)
+            items.append(target)
+    return PlannerData(
+        tasks, image_index, images, np.stack(rest), np.stack(present), np.stack(edges), items
+    )
+
+
+def score_plans(plans: Sequence[list[tuple[str, int]]], truths: Sequence[list[tuple[str, int]]]):
+    """``set``, ``count``, ``edges`` and ``accuracy`` (see the module notes) in percent."""
+    n = len(plans)
+    if n == 0:
+        return {"n": 0}
+    same_set = count = 0
+    edge_share = []
+    for plan, truth in zip(plans, truths, strict=True):
+        t = dict(truth)
+        same_set += {p for p, _ in plan} == set(t)
+        count += len(plan) == len(t)
+        if plan:
+            edge_share.append(sum(t.get(name) == e for name, e in plan) / len(plan))
+    panel = count / n
+    edges = float(np.mean(edge_share)) if edge_share else 0.0
+    return {
+        "n": n,
+        "set": round(100 * same_set / n, 1),
+        "count": round(100 * panel, 1),
+        "edges": round(100 * edges, 1),
+        "accuracy": round(100 * panel * edges, 1),
+    }
+
+
+def _evaluate(planner: Planner, data: PlannerData, batch: int = 1024) -> dict:
+    plans = []
+    for start in range(0, len(data), batch):
+        idx = np.arange(start, min(start + batch, len(data)))
+        img, rest, _, _ = data.batch(idx)
+        plans.extend(planner.plan(img, rest))
+    out = {"all": score_plans(plans, data.items)}
+    for task in TASKS:
+        pick = np.nonzero(data.tasks == task)[0]
+        if len(pick):
+            out[task] = score_plans([plans[i] for i in pick], [data.items[i] for i in pick])
+    return out
+
+
+def _split_data(model, shards, split: str, feature_cache) -> TrainingData:
+    """A split's samples with ``model``'s encoders and the caches beside ``shards``."""
+    from aipparel.train.loop import feature_folder
+
+    mc = model.config
+    return TrainingData(
+        shards,
+        model.tokenizer,
+        dict.fromkeys(TASKS, 1.0),
+        split=split,
+        n_image_tokens=mc.n_image_tokens,
+        image_size=mc.image_size,
+        features=model.vision,
+        cache=None
+        if model.vision is None
+        else feature_folder(shards, feature_cache, f"{mc.image_encoder}-{mc.image_size}"),
+        encoder=str(mc.image_encoder),
+        text_encoder=model.text_tower,
+        text_cache=None
+        if model.text_tower is None
+        else feature_folder(shards, feature_cache, f"{mc.text_encoder}-{mc.text_max_tokens}"),
+        skip_flagged=split == "train",
+    )
+
+
+def train_planner(
+    model_dir: str | os.PathLike,
+    shards: Sequence[str | os.PathLike],
+    *,
+    epochs: int = 12,
+    batch_size: int = 256,
+    lr: float = 2e-3,
+    weight_decay: float = 1e-4,
+    seed: int = 0,
+    feature_cache: str | os.PathLike | None = None,
+    log: Callable[[str], None] = print,
+) -> dict:
+    """Train the planner of the model saved in ``model_dir`` on ``shards`` and save
+    it there; returns the report (also written as ``planner_report.json``)."""
+    from aipparel.model.model import AIpparelModel
+
+    t0 = time.time()
+    model = AIpparelModel.from_pretrained(model_dir)
+    config = PlannerConfig()
+    splits = {}
+    for split in ("train", "validation"):
+        log(f"{split}: reading the samples and their cached features")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                data = _split_data(model, shards, split, feature_cache)
+            except ValueError:  # no sample of any task in this split
+                if split == "train":
+                    raise
+                log("validation: no samples; the training split is scored instead")
+                splits[split] = splits["train"]
+                continue
+        splits[split] = planner_data(data, config, log)
+        log(f"{split}: {len(splits[split])} samples")
+    train, val = splits["train"], splits["validation"]
+    torch.manual_seed(seed)
+    planner = Planner(config)
+    opt = torch.optim.AdamW(planner.parameters(), lr=lr, weight_decay=weight_decay)
+    steps_per_epoch = math.ceil(len(train) / batch_size)
+    total = epochs * steps_per_epoch
+    sched = torch.optim.lr_scheduler.LambdaLR(
+        opt,
+        lambda k: min(1.0, (k + 1) / 100) * 0.5 * (1 + math.cos(math.pi * min(k, total) / total)),
+    )
+    rng = np.random.default_rng(seed)
+    best, best_state, history = -1.0, None, []
+    bce = torch.nn.BCEWithLogitsLoss()
+    ce = torch.nn.CrossEntropyLoss(ignore_index=-1)
+    for epoch in range(epochs):
+        planner.train()
+        order = rng.permutation(len(train))
+        losses = []
+        for start in range(0, len(order), batch_size):
+            img, rest, present, edges = train.batch(order[start : start + batch_size])
+            p_logits, e_logits = planner(img, rest)
+            loss = bce(p_logits, present) + ce(
+                e_logits.reshape(-1, config.max_edges), edges.reshape(-1)
+            )
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            sched.step()
+            losses.append(float(loss.detach()))
+        scores = _evaluate(planner, val)
+        history.append({"epoch": epoch + 1, "loss": float(np.mean(losses)), **scores["all"]})
+        log(
+            f"epoch {epoch + 1}/{epochs}: loss {np.mean(losses):.4f}, validation set "
+            f"{scores['all']['set']}%, count {scores['all']['count']}%, edges "
+            f"{scores['all']['edges']}%, accuracy {scores['all']['accuracy']}%"
+        )
+        if scores["all"]["accuracy"] > best:
+            best = scores["all"]["accuracy"]
+            best_state = {k: v.detach().clone() for k, v in planner.state_dict().items()}
+    planner.load_state_dict(best_state)
+    planner.eval()
+    final = _evaluate(planner, val)
+    planner.save(model_dir)
+    report = {
+        "shards": [str(s) for s in shards],
+        "train_samples": len(train),
+        "validation_samples": len(val),
+        "epochs": epochs,
+        "batch_size": batch_size,
+        "lr": lr,
+        "seed": seed,
+        "parameters": sum(p.numel() for p in planner.parameters()),
+        "seconds": round(time.time() - t0, 1),
+        "validation": final,
+        "history": history,
+    }
+    path = Path(model_dir) / REPORT
+    tmp = path.with_name(REPORT + ".tmp")
+    tmp.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+    return report
