@@ -107,12 +107,14 @@ class Arc:
 
 def arc_geometry(start, end, radius: float, large_arc: bool, right: bool) -> Arc:
     """Centre and sweep of an SVG-style arc. A radius below half the chord is
-    raised to half the chord (what SVG renderers do); :func:`validate` flags it."""
+    raised to half the chord (what SVG renderers do); :func:`validate` flags it.
+    Between coincident points the arc is that point (no sweep), as SVG draws it;
+    :func:`validate` reports the zero-length edge."""
     (sx, sy), (ex, ey) = _xy(start), _xy(end)
     dx, dy = ex - sx, ey - sy
     chord = _hypot(dx, dy)
-    if chord == 0.0:
-        raise ValueError("arc between coincident points")
+    if chord == 0.0 or not math.isfinite(chord):
+        return Arc(np.array([sx, sy], dtype=float), 0.0, 0.0, 0.0)
     r = max(float(radius), chord / 2)
     h = math.sqrt(max(r * r - chord * chord / 4, 0.0))
     side = (1.0 if right else -1.0) * (-1.0 if large_arc else 1.0)

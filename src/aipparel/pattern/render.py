@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import colorsys
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -219,6 +219,47 @@ def _placed_outline(
 # --------------------------------------------------------------------------- scene
 
 
+FAR_CM = 1e6  # a panel placed further than this (10 km) from the body is not drawn
+
+
+def _undrawable(panel) -> bool:
+    """A panel no drawing can place: non-finite or absurd placement, no edges,
+    or all its vertices at one point."""
+    if not np.isfinite([*panel.translation, *panel.rotation]).all():
+        return True
+    if max(map(abs, panel.translation), default=0.0) > FAR_CM or not panel.edges:
+        return True
+    v = np.asarray(panel.vertices, dtype=float).reshape(-1, 2)
+    return len(v) == 0 or not np.isfinite(v).all() or bool(np.ptp(v, axis=0).max() == 0.0)
+
+
+def drawable(pattern: Pattern) -> Pattern:
+    """``pattern`` without what no drawing can show: panels whose edges name
+    vertices that do not exist, panels placed at a non-finite or absurd distance
+    (beyond ``FAR_CM``), panels without edges or extent, and stitches naming missing panels or edges (a pattern
+    loaded with ``check=False``; ``validate`` reports each)."""
+    from aipparel.pattern.validate import structural_errors
+
+    errors = structural_errors(pattern)
+    far = {n for n, p in pattern.panels.items() if _undrawable(p)}
+    if not errors and not far:
+        return pattern
+    broken = {f.panel for f in errors if f.code == "index_out_of_range"} | far
+    panels = {n: p for n, p in pattern.panels.items() if n not in broken}
+
+    def ok(side) -> bool:
+        panel = panels.get(side.panel)
+        return panel is not None and 0 <= side.edge < len(panel.edges)
+
+    stitches = tuple(st for st in pattern.stitches if ok(st.a) and ok(st.b))
+    order = (
+        None
+        if pattern.panel_order is None
+        else tuple(n for n in pattern.panel_order if n in panels)
+    )
+    return replace(pattern, panels=panels, stitches=stitches, panel_order=order)
+
+
 def build_scene(
     pattern: Pattern,
     view: str = "flat",
@@ -236,6 +277,7 @@ def build_scene(
     with their messages listed below the drawing."""
     if view not in VIEWS:
         raise ValueError(f"view must be one of {', '.join(VIEWS)}, got {view!r}")
+    pattern = drawable(pattern)
     scene = Scene()
     order = pattern.ordered_panel_names()
     index = {n: i for i, n in enumerate(order)}
@@ -264,9 +306,7 @@ def build_scene(
     if stitches:
         x0, y0, x1, y1 = scene.bounds()
         inset = 0.025 * max(x1 - x0, y1 - y0)  # labels sit just inside their panel
-        polys = {
-            n: shapely.Polygon(transforms[n](panel_outline(pattern.panels[n], 0.2))) for n in order
-        }
+        polys = {n: _polygon(transforms[n](panel_outline(pattern.panels[n], 0.2))) for n in order}
         for k, st in enumerate(pattern.stitches):
             colour = stitch_colour(k)
             for side in (st.a, st.b):
@@ -285,12 +325,15 @@ def build_scene(
         for name in draw_order:
             panel = pattern.panels[name]
             outline = transforms[name](panel_outline(panel, tolerance=0.2))
-            poly = shapely.Polygon(outline).buffer(0)
-            if poly.area > 0:
+            at = tuple(float(c) for c in np.mean(outline, axis=0))
+            poly = _polygon(outline)
+            poly = None if poly is None else poly.buffer(0)
+            if poly is not None and poly.geom_type == "MultiPolygon":
+                poly = max(poly.geoms, key=lambda g: g.area)
+            if poly is not None and not poly.is_empty and poly.area > 0:
                 spot = shapely.ops.polylabel(poly, tolerance=0.5)
                 at = (spot.x, spot.y)
-            else:  # seen edge-on (e.g. a collar back in the front view): a line
-                at = tuple(float(c) for c in np.mean(outline, axis=0))
+            # else seen edge-on (e.g. a collar back in the front view): the mean point
             scene.labels.append(Label(at, name, 12.0))
     return scene
 
@@ -373,12 +416,25 @@ def _add_faults(scene: Scene, pattern: Pattern, transforms, faults, width: int) 
         scene.shapes.append(Shape(np.array([at, at]), None, "#ffffff", 0.0, closed=False))
 
 
-def _label_spot(line: np.ndarray, poly: shapely.Polygon, inset: float) -> tuple[float, float]:
+def _polygon(points: np.ndarray) -> shapely.Polygon | None:
+    """The outline as a polygon, or None where it is none (too few or non-finite points)."""
+    points = np.asarray(points, dtype=float)
+    if len(points) < 3 or not np.isfinite(points).all():
+        return None
+    try:
+        return shapely.Polygon(points)
+    except (shapely.errors.GEOSException, ValueError):
+        return None
+
+
+def _label_spot(
+    line: np.ndarray, poly: shapely.Polygon | None, inset: float
+) -> tuple[float, float]:
     """A point beside the edge's middle, on the inner side of its panel."""
     mid, tangent = _polyline_midpoint(line)
     n = np.array([-tangent[1], tangent[0]])
     norm = np.linalg.norm(n)
-    if norm == 0:
+    if norm == 0 or poly is None or not np.isfinite(n).all():
         return float(mid[0]), float(mid[1])
     n = n / norm * inset
     for cand in (mid + n, mid - n):

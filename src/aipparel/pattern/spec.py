@@ -225,7 +225,18 @@ def _index(value: Any, path: str) -> int:
 def _text(value: Any, path: str) -> str:
     if not isinstance(value, str):
         raise SpecError(path, f"expected a string, got {_describe(value)}")
+    _unicode(value, path)
     return value
+
+
+def _unicode(value: str, path: str) -> None:
+    """Refuse a string that UTF-8 cannot write (a lone surrogate from a ``\\ud800`` escape)."""
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError as err:
+        raise SpecError(
+            path, f"not valid Unicode (a lone surrogate at character {err.start})"
+        ) from None
 
 
 def _flag(value: Any, path: str) -> bool:
@@ -316,6 +327,13 @@ def _parse_panel(name: str, raw: Any, path: str, scale: float) -> Panel:
     verts_raw = raw["vertices"]
     if not isinstance(verts_raw, list):
         raise SpecError(f"{path}.vertices", f"expected a list, got {_describe(verts_raw)}")
+    for key in ("vertices", "edges"):
+        n = len(raw[key]) if isinstance(raw[key], list) else 0
+        if n > getattr(LIMITS, key):
+            raise SpecError(
+                f"{path}.{key}",
+                f"{n:,} {key}, more than the limit of {getattr(LIMITS, key):,} a panel",
+            )
     vertices = tuple(
         tuple(v) if _fast_numbers(v, 2) else _vector(v, 2, f"{path}.vertices[{i}]")
         for i, v in enumerate(verts_raw)
@@ -430,15 +448,26 @@ def from_spec(spec: Any) -> Pattern:
     if "panels" not in body:
         raise SpecError("panels", "missing")
     panels_raw = _mapping(body["panels"], "panels")
+    limits = LIMITS
+    if len(panels_raw) > limits.panels:
+        raise SpecError(
+            "panels", f"{len(panels_raw):,} panels, more than the limit of {limits.panels:,}"
+        )
     panels = {}
     for name, raw in panels_raw.items():
         if not name:
             raise SpecError("panels", "a panel has an empty name")
+        _unicode(name, "panels")
         panels[name] = _parse_panel(name, raw, panel_path(name), scale)
 
     stitches_raw = body.get("stitches", [])
     if not isinstance(stitches_raw, list):
         raise SpecError("stitches", f"expected a list, got {_describe(stitches_raw)}")
+    if len(stitches_raw) > limits.stitches:
+        raise SpecError(
+            "stitches",
+            f"{len(stitches_raw):,} stitches, more than the limit of {limits.stitches:,}",
+        )
     stitches = tuple(_parse_stitch(s, f"stitches[{i}]") for i, s in enumerate(stitches_raw))
 
     order = body.get("panel_order")
@@ -556,10 +585,51 @@ def _dump_indented(value: Any, indent: int, level: int) -> str:
 # --------------------------------------------------------------------------- entry points
 
 
+@dataclass
+class Limits:
+    """What a specification may hold before it is refused, checked before the work
+    that would blow up. Change ``aipparel.pattern.spec.LIMITS`` to allow more."""
+
+    file_bytes: int = 20_000_000  # a GarmentCode pattern is 10 to 200 kB
+    panels: int = 500  # GarmentCodeData garments have at most 37
+    vertices: int = 20_000  # a panel's (an arc-heavy panel has a few hundred)
+    edges: int = 20_000
+    stitches: int = 5_000
+
+
+#: the limits every load applies
+LIMITS = Limits()
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict:
+    out: dict = {}
+    for key, value in pairs:
+        if key in out:
+            raise SpecError(
+                "", f"invalid JSON: the key {json.dumps(key)[:80]} appears twice in one object"
+            )
+        out[key] = value
+    return out
+
+
+def parse_json(text: str) -> Any:
+    """``json.loads`` that refuses a key repeated in one object (which would
+    otherwise silently drop a panel) with :class:`SpecError`."""
+    return json.loads(text, object_pairs_hook=_unique_keys)
+
+
 def read_json(path: str | os.PathLike) -> Any:
     """Parse a JSON file, raising SpecError (with the file name) on any failure."""
     src = str(path)
     try:
+        size = Path(path).stat().st_size
+        if size > LIMITS.file_bytes:
+            raise SpecError(
+                "",
+                f"{size / 1e6:.1f} MB, larger than the limit of {LIMITS.file_bytes / 1e6:g} MB "
+                "(aipparel.pattern.spec.LIMITS.file_bytes)",
+                src,
+            )
         text = Path(path).read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise SpecError("", "file not found", src) from None
@@ -568,7 +638,7 @@ def read_json(path: str | os.PathLike) -> Any:
     except (OSError, UnicodeDecodeError) as err:
         raise SpecError("", f"cannot read: {err}", src) from None
     try:
-        return json.loads(text)
+        return parse_json(text)
     except SpecError as err:
         raise err.with_source(src) from None
     except json.JSONDecodeError as err:
@@ -600,12 +670,24 @@ def load_pattern(source: Any, *, check: bool = True) -> Pattern:
             src = str(source)
             raw = read_json(source)
         elif isinstance(source, str):
+            if len(source) > LIMITS.file_bytes:
+                raise SpecError(
+                    "",
+                    f"{len(source) / 1e6:.1f} MB of JSON, larger than the limit of "
+                    f"{LIMITS.file_bytes / 1e6:g} MB",
+                )
             try:
-                raw = json.loads(source)
+                raw = parse_json(source)
+            except RecursionError:
+                raise SpecError("", "invalid JSON: nested too deeply") from None
+            except SpecError:
+                raise
             except json.JSONDecodeError as err:
                 raise SpecError(
                     "", f"invalid JSON at line {err.lineno} column {err.colno}: {err.msg}"
                 ) from None
+            except ValueError as err:  # an integer literal of more than 4,300 digits
+                raise SpecError("", f"invalid JSON: {str(err).split(';')[0][:120]}") from None
         else:
             raw = source
         try:

@@ -109,6 +109,10 @@ class PatternTokenizer:
     def name_ids(self, name: str) -> list[int]:
         ids = self._name_cache.get(name)
         if ids is None:
+            try:
+                name.encode("utf-8")
+            except UnicodeEncodeError:
+                raise EncodeError(f"panel name {name!r} is not valid Unicode") from None
             ids = list(self.text.encode(name, add_special_tokens=False))
             special = set(self.id_tokens) | set(self.text.all_special_ids)
             if not ids or any(i in special for i in ids):
@@ -145,7 +149,14 @@ class PatternTokenizer:
 
     # ------------------------------------------------------------------ encode
     def encode(self, pattern: Pattern, seed: int | None = None) -> EncodedPattern:
-        """Token ids and normalised parameters of ``pattern`` (edge loops normalised)."""
+        """Token ids and normalised parameters of ``pattern`` (edge loops normalised).
+        A pattern whose indices point nowhere (loaded with ``check=False``) raises
+        :class:`EncodeError` naming the first fault."""
+        from aipparel.pattern.validate import structural_errors
+
+        faults = structural_errors(pattern)
+        if faults:
+            raise EncodeError(f"{faults[0].path}: {faults[0].message}")
         order = canonical_order(pattern.panels)
         rank: dict[tuple[str, int], int] = {}
         for name in order:
@@ -225,6 +236,15 @@ class PatternTokenizer:
         return decode(self, ids, params, restore)
 
     def decode_text(self, text: str, params=None, restore: bool = True):
-        """Decode token text such as the original model's ``Output Text``."""
+        """Decode token text such as the original model's ``Output Text``
+        (:class:`EncodeError` for a text that is not valid Unicode)."""
+        if not isinstance(text, str):
+            raise EncodeError(f"token text must be a string, got {type(text).__name__}")
+        try:
+            text.encode("utf-8")
+        except UnicodeEncodeError as err:
+            raise EncodeError(
+                f"token text is not valid Unicode (a lone surrogate at character {err.start})"
+            ) from None
         ids = self.text.encode(text, add_special_tokens=False)
         return self.decode(ids, params, restore)
