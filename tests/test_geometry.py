@@ -170,8 +170,8 @@ def test_arc_geometry_centre_and_sweep():
     assert arc.sweep > 0  # right = counter-clockwise about its centre
     pts = arc.point(np.linspace(0, 1, 11))
     np.testing.assert_allclose(np.hypot(*(pts - arc.center).T), 5.0, rtol=1e-14)
-    with pytest.raises(ValueError):
-        arc_geometry((1, 1), (1, 1), 2.0, False, True)
+    point = arc_geometry((1, 1), (1, 1), 2.0, False, True)  # drawn as the point it is
+    assert point.length == 0.0 and np.allclose(point.center, (1, 1))
 
 
 @pytest.mark.parametrize("large", [False, True])

@@ -25,8 +25,9 @@ app = typer.Typer(
     help="AIpparel: sewing patterns (GarmentCode specification JSON) from the command line.",
 )
 
-EXIT_INVALID = 1
-EXIT_UNREADABLE = 2
+EXIT_INVALID = 1  # the input was read and is not a valid pattern
+EXIT_UNREADABLE = 2  # bad input or usage: a missing or broken file, an impossible value
+EXIT_CRASH = 3  # a fault of aipparel itself (the traceback goes to a file)
 
 
 def _show_version(value: bool) -> None:
@@ -1123,7 +1124,38 @@ def main() -> None:
     except (KeyboardInterrupt, typer.Abort):
         typer.echo("interrupted", err=True)
         sys.exit(130)
+    except Exception as err:  # a bug of ours: one line here, the traceback in a file
+        sys.exit(_crashed(err))
     sys.exit(rc if isinstance(rc, int) else 0)
+
+
+def _crashed(err: BaseException) -> int:
+    """Log ``err``'s traceback to a file, print one line naming it, return EXIT_CRASH."""
+    import tempfile
+    import time
+    import traceback
+
+    log = (
+        Path(tempfile.gettempdir())
+        / f"aipparel-crash-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}.log"
+    )
+    try:
+        log.write_text(
+            f"aipparel {' '.join(sys.argv[1:])}\n\n"
+            + "".join(traceback.format_exception(type(err), err, err.__traceback__)),
+            encoding="utf-8",
+            errors="replace",
+        )
+        where = f"the traceback is in {log}"
+    except OSError:
+        where = "the traceback could not be written"
+    what = " ".join(str(err).split())[:200]
+    typer.echo(
+        f"error: aipparel crashed ({type(err).__name__}: {what}); {where}; "
+        "please report it with that file",
+        err=True,
+    )
+    return EXIT_CRASH
 
 
 if __name__ == "__main__":

@@ -282,10 +282,11 @@ def pieces(
 ) -> list[Piece]:
     """Every panel as a marked :class:`Piece`, laid out flat with room for the
     seam allowance between pieces (pattern order)."""
-    from aipparel.pattern.render import flat_layout  # the layout of every flat drawing
+    from aipparel.pattern.render import drawable, flat_layout  # as every flat drawing
 
     if seam_allowance < 0:
         raise ValueError(f"seam allowance must be >= 0 cm, got {seam_allowance:g}")
+    pattern = drawable(pattern)  # a panel without extent or placement is no piece
     layout = flat_layout(pattern, margin=seam_allowance + 1.0 if seam_allowance > 0 else 0.0)
     stitched: dict[str, set[int]] = {}
     for st in pattern.stitches:

@@ -182,13 +182,34 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
+def _short(value: Number) -> str:
+    """A number as a message shows it: a huge one abbreviated (``1.0e+400``, not 400 digits)."""
+    if isinstance(value, int) and abs(value) >= 10**15:
+        digits = str(abs(value))
+        sign = "-" if value < 0 else ""
+        return f"{sign}{digits[0]}.{digits[1:4]}e+{len(digits) - 1}"
+    return f"{value:.6g}" if isinstance(value, float) else str(value)
+
+
+def _unit(path: str) -> str:
+    """The unit of the value at ``path``: rotations are degrees, curvature
+    parameters are relative to their edge, the rest of a panel is in centimetres."""
+    if ".rotation" in path:
+        return " degrees"
+    if ".curvature" in path and not path.endswith("params[0]"):
+        return " (edge-relative)"
+    if path.startswith(("panels", "stitches")):
+        return " cm"
+    return ""
+
+
 def _number(value: Any, path: str) -> Number:
     if not _is_number(value):
         raise SpecError(path, f"expected a number, got {_describe(value)}")
     if isinstance(value, float) and not math.isfinite(value):
         raise SpecError(path, f"expected a finite number, got {value}")
     if abs(value) > 1e9:
-        raise SpecError(path, f"value {value} is out of range (|x| > 1e9 cm)")
+        raise SpecError(path, f"value {_short(value)} is out of range (|x| > 1e9{_unit(path)})")
     return value
 
 
@@ -262,6 +283,8 @@ def _describe(value: Any) -> str:
         return f"a list of {len(value)}"
     if isinstance(value, dict):
         return "an object"
+    if _is_number(value):
+        return f"{type(value).__name__} {_short(value)}"
     return f"{type(value).__name__} {value!r}"
 
 
