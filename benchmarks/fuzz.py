@@ -320,8 +320,8 @@ def _worker(conn, timeout: float, hard_mb: int) -> None:
         if kind == "spec":
             f = tmp / "case.json"
             f.write_bytes(payload)
-            p = call(results, "load", lambda: load_pattern(f))
-            q = call(results, "load_unchecked", lambda: load_pattern(f, check=False))
+            p = call(results, "load", lambda f=f: load_pattern(f))
+            q = call(results, "load_unchecked", lambda f=f: load_pattern(f, check=False))
             if q is not None:
                 pattern_points(results, q, "unchecked_", png=False)
             if p is not None:
@@ -333,14 +333,14 @@ def _worker(conn, timeout: float, hard_mb: int) -> None:
                         call(
                             results,
                             f"export_{fmt}",
-                            lambda x=fmt: export_pattern(p, tmp / f"x.{x}"),
+                            lambda x=fmt, p=p: export_pattern(p, tmp / f"x.{x}"),
                         )
         else:
             ids, params = payload
             d = call(
                 results,
                 "decode",
-                lambda: tok.decode(
+                lambda ids=ids, params=params: tok.decode(
                     np.asarray(ids, dtype=np.int64),
                     np.asarray(params, dtype=np.float32).reshape(-1, 8),
                 ),
@@ -348,7 +348,7 @@ def _worker(conn, timeout: float, hard_mb: int) -> None:
             call(
                 results,
                 "decode_text",
-                lambda: tok.decode_text(tok.to_text(np.asarray(ids, dtype=np.int64))),
+                lambda ids=ids: tok.decode_text(tok.to_text(np.asarray(ids, dtype=np.int64))),
             )
             if d is not None and d.pattern.panels:
                 pattern_points(results, d.pattern, "decoded_", png=extra)
