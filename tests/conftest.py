@@ -84,3 +84,18 @@ def tiny_model_dir(tmp_path_factory) -> Path:
                          text_encoder="all-minilm-l6-v2")  # fmt: skip
     model = AIpparelModel(small_llama(tok, hidden=32, layers=1, heads=2), tok, cfg)
     return model.save_pretrained(tmp_path_factory.mktemp("m") / "tiny")
+
+
+#: modules `make test-fast` leaves out (the slowest: training, the model and its
+#: harness, the web app, exports, dataset builds, the fuzzer); `make test` runs all
+SLOW_MODULES = {
+    "test_app", "test_dataset", "test_edits", "test_evaluate_model", "test_export",
+    "test_fuzz", "test_gcd", "test_model", "test_planner", "test_tokenize_cli",
+    "test_tokenizer_robustness", "test_train", "test_train_data",
+}  # fmt: skip
+
+
+def pytest_collection_modifyitems(config, items) -> None:
+    for item in items:
+        if item.module is not None and item.module.__name__.rsplit(".", 1)[-1] in SLOW_MODULES:
+            item.add_marker(pytest.mark.slow)
