@@ -163,7 +163,7 @@ def mutate(spec: dict, rng: random.Random) -> bytes:
         elif kind == "many_vertices" and names and rng.random() < 0.05:
             p = panels[rng.choice(names)]
             if isinstance(p, dict):
-                n = rng.choice([20_000, 300_000])
+                n = rng.choice([4_000, 20_000, 300_000])
                 p["vertices"] = [[math.cos(i / n * 6.283) * 30, math.sin(i / n * 6.283) * 30]
                                  for i in range(n)]  # fmt: skip
                 p["edges"] = [{"endpoints": [i, (i + 1) % n]} for i in range(n)]
@@ -385,6 +385,17 @@ class Pool:
         return None
 
 
+def _keep(folder: Path, kind: str, i: int, payload) -> None:
+    """Write a bad case where it can be replayed."""
+    folder.mkdir(parents=True, exist_ok=True)
+    if kind == "spec":
+        (folder / f"spec-{i}.json").write_bytes(payload)
+    else:
+        ids, params = payload
+        case = {"ids": [int(t) for t in ids], "params": [list(map(float, r)) for r in params]}
+        (folder / f"stream-{i}.json").write_text(json.dumps(case))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--specs", type=int, default=200)
@@ -398,7 +409,12 @@ def main() -> None:
     ap.add_argument(
         "--every", type=int, default=20, help="PNG render and exports on every k-th case"
     )
-    ap.add_argument("--save-crashes", type=Path, default=None, help="keep each crashing case here")
+    ap.add_argument(
+        "--save-crashes",
+        type=Path,
+        default=None,
+        help="keep each case that crashed, hung or blew up here",
+    )
     args = ap.parse_args()
     files = sorted(args.examples.glob("*.json")) if args.examples.is_dir() else []
     if not files:
@@ -427,23 +443,17 @@ def main() -> None:
         else:
             payload = token_stream(tok, real, rng)
         got = pool.run((kind, payload, args.memory_mb, extra), budget=args.timeout * 20 + 30)
+        bad = got is None or any(
+            v in ("hang", "memory") for v in got.values() if isinstance(v, str)
+        )
+        if (bad or (got and got.get("crashes"))) and args.save_crashes is not None:
+            _keep(args.save_crashes, kind, i, payload)
         if got is None:
             lost[kind] += 1
             name = f"{kind}_worker"
             counts.setdefault(name, dict.fromkeys(OUTCOMES, 0))["hang"] += 1
             continue
         found = got.pop("crashes", [])
-        if found and args.save_crashes is not None:
-            args.save_crashes.mkdir(parents=True, exist_ok=True)
-            if kind == "spec":
-                (args.save_crashes / f"spec-{i}.json").write_bytes(payload)
-            else:
-                ids, params = payload
-                case = {
-                    "ids": [int(t) for t in ids],
-                    "params": [list(map(float, r)) for r in params],
-                }
-                (args.save_crashes / f"stream-{i}.json").write_text(json.dumps(case))
         for c in found:
             if len(crashes) < 40:
                 crashes.append(f"{kind} {i}: {c}")

@@ -67,6 +67,9 @@ class PlannerConfig:
     hidden: int = 512
     dropout: float = 0.1
     threshold: float = 0.5
+    #: an edit's source panels and edge counts also go straight to the outputs,
+    #: through one learned weight per class (keeping a panel is then easy to learn)
+    source_skip: bool = False
 
     @property
     def n(self) -> int:
@@ -95,6 +98,9 @@ class Planner(nn.Module):
         )
         self.present = nn.Linear(c.hidden, c.n)
         self.edges = nn.Linear(c.hidden, c.n * c.max_edges)
+        if c.source_skip:
+            self.keep_present = nn.Parameter(torch.ones(c.n))
+            self.keep_edges = nn.Parameter(torch.ones(c.n))
 
     def forward(self, image: torch.Tensor, rest: torch.Tensor):
         """``image`` (B, cells, image_dim), ``rest`` (B, in_dim - cells * cell_dim):
@@ -102,7 +108,15 @@ class Planner(nn.Module):
         c = self.config
         x = torch.cat([self.cell(image).flatten(1), rest], dim=-1)
         h = self.body(x)
-        return self.present(h), self.edges(h).view(-1, c.n, c.max_edges)
+        present, edges = self.present(h), self.edges(h).view(-1, c.n, c.max_edges)
+        if c.source_skip:
+            at = 2 * c.text_dim
+            src = rest[:, at : at + c.n]
+            counts = (rest[:, at + c.n : at + 2 * c.n] * SOURCE_EDGE_SCALE).round().long()
+            onehot = nn.functional.one_hot(counts.clamp(0, c.max_edges - 1), c.max_edges)
+            present = present + self.keep_present * src
+            edges = edges + (self.keep_edges * src)[..., None] * onehot.to(edges.dtype)
+        return present, edges
 
     @torch.no_grad()
     def plan(self, image: torch.Tensor, rest: torch.Tensor) -> list[list[tuple[str, int]]]:

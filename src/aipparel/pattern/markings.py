@@ -393,6 +393,11 @@ def _interior_grid(poly: shapely.Polygon, centre: np.ndarray, step: float) -> li
     return list(pts[np.argsort(np.linalg.norm(pts - centre, axis=1))][:400])
 
 
+#: a piece with more edges than this (GarmentCode's have at most about 40) gets
+#: its edge numbers just inside each edge's middle, without the overlap search
+MAX_SEARCHED_EDGES = 150
+
+
 def place_labels(
     piece: Piece, height: float = 1.0, occupied: list | None = None
 ) -> list[PlacedLabel]:
@@ -430,23 +435,28 @@ def place_labels(
     # edge numbers: just inside each edge, at its middle first
     eh = 0.8 * height
     outer = poly.buffer(0.05 * height)
+    ccw = _ccw(piece.sew)
+    crowded = len(piece.edges) > MAX_SEARCHED_EDGES
     for i, line in enumerate(piece.edges):
         text = f"e{i}"
         cands, outside = [], []
-        for t in (0.5, 0.35, 0.65, 0.2, 0.8, 0.1, 0.9):
+        for t in (0.5,) if crowded else (0.5, 0.35, 0.65, 0.2, 0.8, 0.1, 0.9):
             p, tangent = _at_fraction(line, t)
             norm = np.linalg.norm(tangent)
             if norm == 0:
                 cands.append(p)
                 continue
             inward = np.array([-tangent[1], tangent[0]]) / norm
-            if not _ccw(piece.sew):
+            if not ccw:
                 inward = -inward
             for depth in (0.9, 1.6, 2.4):
                 cands.append(p + inward * depth * eh)
             outside += [p - inward * depth * eh for depth in (0.9, 1.6)]
         if not cands:
             cands = [line[0]]
+        if crowded:  # the overlap search is quadratic in the labels: no room to look
+            labels.append(PlacedLabel(tuple(float(c) for c in cands[0]), text, eh, "edge"))
+            continue
         at = _choose(cands, text, eh, occupied, inside)
         box = _text_box(at, text, eh)
         if outside and (

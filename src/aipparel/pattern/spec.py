@@ -615,8 +615,8 @@ class Limits:
 
     file_bytes: int = 20_000_000  # a GarmentCode pattern is 10 to 200 kB
     panels: int = 500  # GarmentCodeData garments have at most 37
-    vertices: int = 20_000  # a panel's (an arc-heavy panel has a few hundred)
-    edges: int = 20_000
+    vertices: int = 5_000  # a panel's (GarmentCodeData's largest have a few hundred)
+    edges: int = 5_000
     stitches: int = 5_000
 
 

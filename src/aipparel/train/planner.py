@@ -217,7 +217,7 @@ def train_planner(
     model = AIpparelModel.from_pretrained(model_dir)
     # the picture grid the model's encoder gives (4 x 4 at 256 px)
     cells = model.config.n_image_tokens if model.vision is not None else 1
-    config = PlannerConfig(image_cells=max(int(cells), 1))
+    config = PlannerConfig(image_cells=max(int(cells), 1), source_skip=True)
     splits = {}
     for split in ("train", "validation"):
         log(f"{split}: reading the samples and their cached features")
