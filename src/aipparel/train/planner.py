@@ -82,7 +82,6 @@ def planner_data(
 ) -> PlannerData:
     """Every sample of every task of ``data`` (a :class:`TrainingData` with the
     model's encoders and caches) as :class:`PlannerData`."""
-    rows = sorted({s.row for t in data.tasks for s in data.pools[t]})
     images = None
     image_rows: dict[int, int] = {}
     if data.features is not None and any(t in IMAGE_TASKS for t in data.tasks):
@@ -112,7 +111,6 @@ def planner_data(
             for j, t in enumerate(part):
                 texts[t] = pooled_text(feats[j][mask[j]].numpy())
             log(f"  text features {min(start + 1024, len(wanted_texts))}/{len(wanted_texts)}")
-    del rows
     tasks, image_index, rest, present, edges, items = [], [], [], [], [], []
     for task in data.tasks:
         for s in data.pools[task]:
