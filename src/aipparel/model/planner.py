@@ -45,8 +45,10 @@ __all__ = [
     "PLANNER_WEIGHTS",
     "Planner",
     "PlannerConfig",
+    "pattern_items",
     "plan_inputs",
     "pooled_text",
+    "prompt_source_items",
     "source_plan",
     "target_arrays",
 ]
@@ -54,6 +56,7 @@ __all__ = [
 PLANNER_WEIGHTS = "planner.safetensors"
 PLANNER_CONFIG = "planner.json"
 SOURCE_EDGE_SCALE = 16.0
+_CLASS_INDEX = {n: i for i, n in enumerate(PANEL_CLASSES)}
 
 
 @dataclass
@@ -87,9 +90,8 @@ class Planner(nn.Module):
         super().__init__()
         self.config = c = config or PlannerConfig()
         self.cell = nn.Linear(c.image_dim, c.cell_dim)
-        rest = c.in_dim - c.image_cells * c.cell_dim
         self.body = nn.Sequential(
-            nn.Linear(c.image_cells * c.cell_dim + rest, c.hidden),
+            nn.Linear(c.in_dim, c.hidden),
             nn.GELU(),
             nn.Dropout(c.dropout),
             nn.Linear(c.hidden, c.hidden),
@@ -128,13 +130,13 @@ class Planner(nn.Module):
         c = self.config
         prob = torch.sigmoid(present)
         counts = edges[..., 3:].argmax(-1) + 3
+        index = {n: i for i, n in enumerate(c.classes)}
         out = []
         for b in range(prob.shape[0]):
             keep = (prob[b] >= c.threshold).nonzero(as_tuple=True)[0].tolist()
             if not keep:  # never an empty garment: the most likely class alone
                 keep = [int(prob[b].argmax())]
             names = canonical_order([c.classes[i] for i in keep])
-            index = {n: i for i, n in enumerate(c.classes)}
             out.append([(n, int(counts[b, index[n]])) for n in names])
         return out
 
@@ -182,7 +184,7 @@ def pooled_text(states: np.ndarray) -> np.ndarray:
 def source_plan(items) -> tuple[np.ndarray, np.ndarray]:
     """(presence, edge count / 16) per class of a pattern given as (name, edge
     count) pairs; names outside the classes are left out."""
-    index = {n: i for i, n in enumerate(PANEL_CLASSES)}
+    index = _CLASS_INDEX
     present = np.zeros(len(PANEL_CLASSES), dtype=np.float32)
     edges = np.zeros(len(PANEL_CLASSES), dtype=np.float32)
     for name, n_edges in items:
@@ -212,7 +214,7 @@ def plan_inputs(
 
 def target_arrays(items, max_edges: int) -> tuple[np.ndarray, np.ndarray]:
     """(presence (n,), edge count class (n,), -1 where absent) of a target pattern."""
-    index = {n: i for i, n in enumerate(PANEL_CLASSES)}
+    index = _CLASS_INDEX
     present = np.zeros(len(PANEL_CLASSES), dtype=np.float32)
     edges = np.full(len(PANEL_CLASSES), -1, dtype=np.int64)
     for name, n_edges in items:

@@ -236,8 +236,9 @@ def _undrawable(panel) -> bool:
 def drawable(pattern: Pattern) -> Pattern:
     """``pattern`` without what no drawing can show: panels whose edges name
     vertices that do not exist, panels placed at a non-finite or absurd distance
-    (beyond ``FAR_CM``), panels without edges or extent, and stitches naming missing panels or edges (a pattern
-    loaded with ``check=False``; ``validate`` reports each)."""
+    (beyond ``FAR_CM``), panels without edges or extent, and stitches naming
+    missing panels or edges (a pattern loaded with ``check=False``; ``validate``
+    reports each)."""
     from aipparel.pattern.validate import structural_errors
 
     errors = structural_errors(pattern)

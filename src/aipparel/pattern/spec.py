@@ -471,10 +471,9 @@ def from_spec(spec: Any) -> Pattern:
     if "panels" not in body:
         raise SpecError("panels", "missing")
     panels_raw = _mapping(body["panels"], "panels")
-    limits = LIMITS
-    if len(panels_raw) > limits.panels:
+    if len(panels_raw) > LIMITS.panels:
         raise SpecError(
-            "panels", f"{len(panels_raw):,} panels, more than the limit of {limits.panels:,}"
+            "panels", f"{len(panels_raw):,} panels, more than the limit of {LIMITS.panels:,}"
         )
     panels = {}
     for name, raw in panels_raw.items():
@@ -486,10 +485,10 @@ def from_spec(spec: Any) -> Pattern:
     stitches_raw = body.get("stitches", [])
     if not isinstance(stitches_raw, list):
         raise SpecError("stitches", f"expected a list, got {_describe(stitches_raw)}")
-    if len(stitches_raw) > limits.stitches:
+    if len(stitches_raw) > LIMITS.stitches:
         raise SpecError(
             "stitches",
-            f"{len(stitches_raw):,} stitches, more than the limit of {limits.stitches:,}",
+            f"{len(stitches_raw):,} stitches, more than the limit of {LIMITS.stitches:,}",
         )
     stitches = tuple(_parse_stitch(s, f"stitches[{i}]") for i, s in enumerate(stitches_raw))
 
@@ -635,24 +634,40 @@ def _unique_keys(pairs: list[tuple[str, Any]]) -> dict:
     return out
 
 
+def _size_check(n_bytes: int, what: str, src: str | None = None) -> None:
+    if n_bytes > LIMITS.file_bytes:
+        raise SpecError(
+            "",
+            f"{n_bytes / 1e6:.1f} MB{what}, larger than the limit of "
+            f"{LIMITS.file_bytes / 1e6:g} MB (aipparel.pattern.spec.LIMITS.file_bytes)",
+            src,
+        )
+
+
 def parse_json(text: str) -> Any:
-    """``json.loads`` that refuses a key repeated in one object (which would
-    otherwise silently drop a panel) with :class:`SpecError`."""
-    return json.loads(text, object_pairs_hook=_unique_keys)
+    """``json.loads`` with every failure as a :class:`SpecError`: broken JSON with
+    its line and column, nesting too deep, an integer literal of more than 4,300
+    digits, and a key repeated in one object (which would otherwise silently drop
+    a panel)."""
+    try:
+        return json.loads(text, object_pairs_hook=_unique_keys)
+    except SpecError:
+        raise
+    except json.JSONDecodeError as err:
+        raise SpecError(
+            "", f"invalid JSON at line {err.lineno} column {err.colno}: {err.msg}"
+        ) from None
+    except RecursionError:
+        raise SpecError("", "invalid JSON: nested too deeply") from None
+    except ValueError as err:  # e.g. an integer literal of more than 4,300 digits
+        raise SpecError("", f"invalid JSON: {str(err).split(';')[0][:120]}") from None
 
 
 def read_json(path: str | os.PathLike) -> Any:
     """Parse a JSON file, raising SpecError (with the file name) on any failure."""
     src = str(path)
     try:
-        size = Path(path).stat().st_size
-        if size > LIMITS.file_bytes:
-            raise SpecError(
-                "",
-                f"{size / 1e6:.1f} MB, larger than the limit of {LIMITS.file_bytes / 1e6:g} MB "
-                "(aipparel.pattern.spec.LIMITS.file_bytes)",
-                src,
-            )
+        _size_check(Path(path).stat().st_size, "", src)
         text = Path(path).read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise SpecError("", "file not found", src) from None
@@ -664,15 +679,6 @@ def read_json(path: str | os.PathLike) -> Any:
         return parse_json(text)
     except SpecError as err:
         raise err.with_source(src) from None
-    except json.JSONDecodeError as err:
-        raise SpecError(
-            "", f"invalid JSON at line {err.lineno} column {err.colno}: {err.msg}", src
-        ) from None
-    except RecursionError:
-        raise SpecError("", "invalid JSON: nested too deeply", src) from None
-    except ValueError as err:  # e.g. an integer literal of more than 4,300 digits
-        reason = str(err).split(";")[0][:120]
-        raise SpecError("", f"invalid JSON: {reason}", src) from None
 
 
 def load_pattern(source: Any, *, check: bool = True) -> Pattern:
@@ -693,24 +699,8 @@ def load_pattern(source: Any, *, check: bool = True) -> Pattern:
             src = str(source)
             raw = read_json(source)
         elif isinstance(source, str):
-            if len(source) > LIMITS.file_bytes:
-                raise SpecError(
-                    "",
-                    f"{len(source) / 1e6:.1f} MB of JSON, larger than the limit of "
-                    f"{LIMITS.file_bytes / 1e6:g} MB",
-                )
-            try:
-                raw = parse_json(source)
-            except RecursionError:
-                raise SpecError("", "invalid JSON: nested too deeply") from None
-            except SpecError:
-                raise
-            except json.JSONDecodeError as err:
-                raise SpecError(
-                    "", f"invalid JSON at line {err.lineno} column {err.colno}: {err.msg}"
-                ) from None
-            except ValueError as err:  # an integer literal of more than 4,300 digits
-                raise SpecError("", f"invalid JSON: {str(err).split(';')[0][:120]}") from None
+            _size_check(len(source), " of JSON")
+            raw = parse_json(source)
         else:
             raw = source
         try:
