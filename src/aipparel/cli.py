@@ -221,6 +221,9 @@ def export(
     body: str = typer.Option(
         "mean_all", "--body", help="glb/obj: the body mesh beside the garment ('none' for no body)"
     ),
+    draped: bool = typer.Option(
+        False, "--draped", help="glb/obj: the garment draped on the body (aipparel drape)"
+    ),
 ) -> None:
     """Export a pattern for CAD (DXF), printing (PDF, SVG) or 3D (GLB, OBJ)."""
     fmt = to.value if to is not None else out.suffix.lower().lstrip(".")
@@ -230,7 +233,24 @@ def export(
         )
     if not 0 <= seam_allowance <= 10:
         _fail(f"--seam-allowance: {seam_allowance:g} cm is outside 0 to 10 cm")
+    if draped and fmt not in ("glb", "obj"):
+        _fail(f"--draped: only for glb or obj, not {fmt}")
     pattern = _load_valid(spec)
+    if draped:
+        from aipparel.drape.output import write_draped
+
+        result = _run_drape(
+            pattern, "mean_all" if body.lower() == "none" else body, 3.0, 300.0, str(spec)
+        )
+        try:
+            written = write_draped(result, out, body=body.lower() != "none")
+        except OSError as err:
+            _fail(f"{out}: cannot write: {err.strerror or err}")
+        r = result.report
+        typer.echo(
+            f"wrote {written} (drape {'sound' if r.sound else 'NOT SOUND: ' + '; '.join(r.reasons)})"
+        )
+        return
     mesh = None
     if fmt in ("glb", "obj") and body.lower() != "none":
         from aipparel.garments.body import BodyError, body_mesh
@@ -546,6 +566,9 @@ def generate_command(
     seed: int = typer.Option(0, "--seed", help="sampling seed"),
     out: Path = typer.Option(Path("out/generate"), "--out", help="output folder"),
     name: str = typer.Option("garment", "--name", help="file name stem of the outputs"),
+    drape: bool = typer.Option(
+        False, "--drape", help="also simulate each pattern on the body (aipparel drape)"
+    ),
 ) -> None:
     """A sewing pattern from a sentence, a picture, both, an occasion, or a pattern
     and an edit instruction: specification, flat SVG and PNG, front and back
@@ -585,6 +608,96 @@ def generate_command(
         typer.echo(f"{r.task}: {len(r.pattern.panels)} panels, {state}: {paths['specification']}")
         shown = ", ".join(str(p.name) for key, p in paths.items() if key != "specification")
         typer.echo(f"  also {shown} in {out}")
+        if drape and r.pattern.panels:
+            result = _run_drape(r.pattern, "mean_all", 3.0, 300.0, stem)
+            try:
+                _say_drape(result, _drape_files(result, out, stem, str(paths["specification"])))
+            except OSError as err:
+                _fail(f"{out}: cannot write: {err.strerror or err}")
+
+
+def _drape_files(result, out: Path, stem: str, source: str | None = None) -> dict[str, Path]:
+    """The drape's GLB, OBJ (+ MTL), front and back PNG and JSON report in ``out``."""
+    from aipparel.data.images import draped_images
+    from aipparel.drape.output import write_draped, write_report
+
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {
+        "glb": write_draped(result, out / f"{stem}_draped.glb"),
+        "obj": write_draped(result, out / f"{stem}_draped.obj"),
+    }
+    pics = draped_images(result, size=512)
+    for view in ("front", "back"):
+        path = out / f"{stem}_draped_{view}.png"
+        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+        tmp.write_bytes(getattr(pics, view))
+        os.replace(tmp, path)
+        paths[view] = path
+    extra = {"specification": source} if source else {}
+    paths["report"] = write_report(result, out / f"{stem}_drape_report.json", extra)
+    return paths
+
+
+def _run_drape(pattern, body: str, resolution: float, time_limit: float, label: str):
+    """Drape with progress lines on stderr; bad settings or an unmeshable pattern -> exit 2."""
+    from aipparel.drape import DrapeError, DrapeSettings, drape
+
+    try:
+        settings = DrapeSettings(resolution=resolution, time_limit=time_limit)
+    except ValueError as err:
+        _fail(f"--resolution/--time-limit: {err}")
+
+    def progress(phase: str, step: int, total: int) -> None:
+        if step % 100 == 0:
+            typer.echo(f"  {label}: {phase}, step {step} of at most {total}", err=True)
+
+    typer.echo(
+        f"{label}: draping (Newton VBD on the CPU; the first run compiles its kernels)", err=True
+    )
+    try:
+        return drape(pattern, body=body, settings=settings, progress=progress, device="cpu")
+    except DrapeError as err:
+        _fail(f"{label}: {err}")
+
+
+def _say_drape(result, paths: dict[str, Path]) -> None:
+    r = result.report
+    typer.echo(
+        f"drape: {'sound' if r.sound else 'NOT SOUND'}: seam gap max {r.seam_gap_max:.2f} cm, "
+        f"inside the body {r.inside_share * 100:.2f}%, stretch max {r.stretch_max:.2f}, "
+        f"{r.steps} steps in {r.time_s:.0f} s"
+    )
+    for reason in r.reasons:
+        typer.echo(f"  because {reason}")
+    typer.echo(f"  wrote {paths['glb']}, {paths['obj'].name}, {paths['front'].name}, "
+               f"{paths['back'].name}, {paths['report'].name}")  # fmt: skip
+
+
+@app.command("drape")
+def drape_command(
+    spec: Path = typer.Argument(..., help="GarmentCode specification JSON"),
+    out: Path = typer.Option(Path("out/drape"), "-o", "--out", help="output folder"),
+    body: str = typer.Option("mean_all", "--body", help="the body mesh to drape on"),
+    resolution: float = typer.Option(
+        3.0, "--resolution", help="mesh edge length in cm (finer is slower)", min=0.5, max=20.0
+    ),
+    time_limit: float = typer.Option(
+        300.0, "--time-limit", help="seconds the simulation may run", min=1.0
+    ),
+) -> None:
+    """Simulate the pattern as a garment on a body: GLB and OBJ of the draped garment
+    (the body as its own node), front and back pictures, and a JSON report. Exit 0
+    when the drape is sound, 1 when it is not (the report says why)."""
+    pattern = _load_valid(spec)
+    stem = spec.name.removesuffix("_specification.json").removesuffix(".json") or "garment"
+    result = _run_drape(pattern, body, resolution, time_limit, str(spec))
+    try:
+        paths = _drape_files(result, out, stem, str(spec))
+    except OSError as err:
+        _fail(f"{out}: cannot write: {err.strerror or err}")
+    _say_drape(result, paths)
+    if not result.report.sound:
+        raise typer.Exit(EXIT_INVALID)
 
 
 @app.command("serve")

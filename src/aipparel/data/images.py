@@ -683,3 +683,50 @@ def garment_images(
         back=png_bytes(render_view(pattern, "back", size, fixed, body, surf, insides)),
         frame=fixed,
     )
+
+
+def draped_surface(result) -> Surface:
+    """A settled drape (:class:`aipparel.drape.DrapeResult`) as one surface: its
+    triangles, one group per panel in the panel's colour, drawn two-sided (the
+    inside shows only through the garment's openings)."""
+    mesh = result.mesh
+    v = np.asarray(result.positions, dtype=float)
+    f = np.asarray(mesh.faces, dtype=np.int64)
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    n = np.cross(b - a, c - a)
+    length = np.linalg.norm(n, axis=1)
+    keep = length > 0
+    f, n = f[keep], n[keep] / length[keep, None]
+    panel = np.asarray(mesh.panel_of_face, dtype=np.int64)[keep]
+    palette = np.asarray([_hex_rgb(panel_colour(k)) for k in range(len(mesh.panels))], dtype=float)
+    rgb = palette[panel].reshape(-1, 3)
+    return Surface(
+        points=v,
+        index=f.reshape(-1),
+        offsets=np.arange(0, 3 * len(f) + 1, 3, dtype=np.int64),
+        normals=n,
+        outside=np.ascontiguousarray(rgb),
+        inside=_inside_colour(rgb),
+        group=panel + 1,
+        one_sided=False,
+        names=tuple(mesh.panels),
+    )
+
+
+def draped_images(
+    result,
+    size: int = DEFAULT_SIZE,
+    frame: str | tuple[float, float, float] = "fit",
+    body: str | None = "mean_all",
+) -> GarmentImages:
+    """Front and back PNGs of a settled drape, with the renderer, cameras and
+    framing of :func:`garment_images` (``frame="fit"``: the draped garment fills the
+    square)."""
+    surf = draped_surface(result)
+    fixed = _frame_of(None, surf, frame)  # "fit" frames the surface alone
+    pictures = []
+    for view in VIEWS:
+        m, light = camera(view)
+        backdrop = None if body is None else _body_backdrop(body, view, AZIMUTH, ELEVATION)
+        pictures.append(png_bytes(render([_project(surf, m, light)], fixed, size, backdrop)))
+    return GarmentImages(front=pictures[0], back=pictures[1], frame=fixed)

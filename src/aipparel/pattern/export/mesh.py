@@ -58,9 +58,8 @@ def triangulate(outline: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def pattern_scene(pattern: Pattern, body=None):
     """A ``trimesh.Scene`` of the placed panels, the stitches and the body."""
     import trimesh
-    from trimesh.visual.material import PBRMaterial
 
-    from aipparel.pattern.render import panel_colour, stitch_colour
+    from aipparel.pattern.render import stitch_colour
 
     scene = trimesh.Scene()
     order = pattern.ordered_panel_names()
@@ -70,16 +69,8 @@ def pattern_scene(pattern: Pattern, body=None):
         if not len(f):
             continue
         v3 = to_world(panel, v2) * METRES
-        colour = _rgba(panel_colour(k))
-        material = PBRMaterial(
-            name=f"panel_{k}",
-            baseColorFactor=colour,
-            doubleSided=True,
-            metallicFactor=0.0,
-            roughnessFactor=0.9,
-        )
         mesh = trimesh.Trimesh(v3, f, process=False)
-        mesh.visual = trimesh.visual.TextureVisuals(material=material)
+        mesh.visual = trimesh.visual.TextureVisuals(material=panel_material(k))
         scene.add_geometry(mesh, node_name=name, geom_name=name)
     for k, st in enumerate(pattern.stitches):
         lines = []
@@ -101,24 +92,50 @@ def pattern_scene(pattern: Pattern, body=None):
         path.colors = np.array([_rgba(stitch_colour(k))] * len(path.entities), dtype=np.uint8)
         scene.add_geometry(path, node_name=f"stitch_{k}", geom_name=f"stitch_{k}")
     if body is not None:
-        material = PBRMaterial(
-            name="body", baseColorFactor=[200, 200, 205, 255], metallicFactor=0.0
-        )
-        mesh = trimesh.Trimesh(
-            np.asarray(body.vertices, dtype=float) * METRES, np.asarray(body.faces), process=False
-        )
-        mesh.visual = trimesh.visual.TextureVisuals(material=material)
-        scene.add_geometry(mesh, node_name="body", geom_name="body")
+        add_body(scene, body)
     return scene
+
+
+def panel_material(k: int):
+    """The glTF material of the ``k``-th panel: its drawing colour, two-sided, matte."""
+    from trimesh.visual.material import PBRMaterial
+
+    from aipparel.pattern.render import panel_colour
+
+    return PBRMaterial(
+        name=f"panel_{k}",
+        baseColorFactor=_rgba(panel_colour(k)),
+        doubleSided=True,
+        metallicFactor=0.0,
+        roughnessFactor=0.9,
+    )
+
+
+def add_body(scene, body) -> None:
+    """Add the body mesh (``vertices`` in cm, ``faces``) to ``scene`` as the node ``body``."""
+    import trimesh
+    from trimesh.visual.material import PBRMaterial
+
+    material = PBRMaterial(name="body", baseColorFactor=[200, 200, 205, 255], metallicFactor=0.0)
+    mesh = trimesh.Trimesh(
+        np.asarray(body.vertices, dtype=float) * METRES, np.asarray(body.faces), process=False
+    )
+    mesh.visual = trimesh.visual.TextureVisuals(material=material)
+    scene.add_geometry(mesh, node_name="body", geom_name="body")
 
 
 def write_mesh(pattern: Pattern, path: str | os.PathLike, body=None) -> Path:
     """GLB or OBJ by the suffix of ``path``."""
+    return write_scene(pattern_scene(pattern, body), path)
+
+
+def write_scene(scene, path: str | os.PathLike) -> Path:
+    """A ``trimesh.Scene`` as GLB or OBJ (beside its MTL) by the suffix of ``path``,
+    written whole or not at all."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in (".glb", ".obj"):
         raise ValueError(f"{path}: unknown 3D format {suffix!r}; use .glb or .obj")
-    scene = pattern_scene(pattern, body)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}{suffix}")
     if suffix == ".glb":
@@ -137,7 +154,7 @@ def write_mesh(pattern: Pattern, path: str | os.PathLike, body=None) -> Path:
 def _obj_text(scene, mtl_name: str) -> tuple[str, str]:
     """One OBJ object (``o NAME``, material ``NAME``) per panel and the body,
     vertices in metres; and the MTL text with each object's colour."""
-    lines = ["# sewing pattern panels placed in 3D, metres, y up", f"mtllib {mtl_name}"]
+    lines = ["# sewing pattern panels in 3D, metres, y up", f"mtllib {mtl_name}"]
     mtl = ["# colours of the panels and the body"]
     base = 1
     for name, geom in scene.geometry.items():

@@ -1,0 +1,266 @@
+"""Drape: meshing and seam pairing on GarmentCode's examples, and real Newton drapes
+of a small generated skirt at a coarse resolution (seconds each, after Warp has
+compiled its kernels once; the first compile takes about a minute)."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aipparel.drape.mesh import mesh_garment, segment_counts
+from aipparel.garments.generate import generate
+from aipparel.pattern.geometry import edge_polyline, panel_area
+from aipparel.pattern.placement import to_world
+from aipparel.pattern.spec import Stitch, StitchSide, load_pattern
+
+COARSE = 6.0  # cm: the tests' mesh resolution
+
+
+@pytest.fixture(scope="module")
+def skirt():
+    """A two-panel skirt from the generator (seed 0, the 21st garment)."""
+    garments = list(generate(21, 0))
+    pattern = garments[20].pattern
+    assert sorted(pattern.panels) == ["skirt_back", "skirt_front"]
+    return pattern
+
+
+def _examples(reference_dir: Path):
+    paths = sorted((reference_dir / "garmentcode" / "examples").glob("*_specification.json"))
+    assert len(paths) == 4
+    return [(p.name, load_pattern(p)) for p in paths]
+
+
+def test_mesh_covers_every_panel_and_pairs_every_stitch(reference_dir):
+    for name, pattern in _examples(reference_dir):
+        mesh = mesh_garment(pattern, 3.0)
+        counts = segment_counts(pattern, 3.0)
+        assert mesh.faces.min() >= 0 and mesh.faces.max() < len(mesh.vertices)
+        # every vertex is in a triangle: no free particles
+        assert len(np.unique(mesh.faces)) == len(mesh.vertices), name
+        for k, pname in enumerate(mesh.panels):
+            f = mesh.faces[mesh.panel_of_face == k]
+            r = mesh.rest
+            a, b, c = r[f[:, 0]], r[f[:, 1]], r[f[:, 2]]
+            area = 0.5 * np.abs((b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0]).sum()
+            assert area == pytest.approx(panel_area(pattern.panels[pname]), rel=0.02), (name, pname)
+            # placed where the pattern puts the panel
+            mine = mesh.panel_of_vertex == k
+            np.testing.assert_allclose(
+                mesh.vertices[mine], to_world(pattern.panels[pname], r[mine]), atol=1e-9
+            )
+        expected = 0
+        for st in pattern.stitches:
+            n = counts[st.a.panel][st.a.edge]
+            assert n == counts[st.b.panel][st.b.edge]
+            expected += n + 1
+            edges = len(pattern.panels[st.a.panel].edges)
+            if st.a.panel == st.b.panel and (st.a.edge - st.b.edge) % edges in (1, edges - 1):
+                expected -= 1  # a dart: its tip ends both edges and is not paired with itself
+        assert len(mesh.pairs) == expected, name
+        assert mesh.vertices.shape[0] == mesh.rest.shape[0]
+
+
+def test_stitched_edges_are_cut_alike_along_their_lengths(reference_dir):
+    """Paired vertices sit at the same fraction of their two edges' lengths."""
+    for _, pattern in _examples(reference_dir):
+        mesh = mesh_garment(pattern, 3.0)
+        for s, st in enumerate(pattern.stitches[:6]):
+            pairs = mesh.pairs[mesh.stitch_of_pair == s]
+            for side, column in ((st.a, 0), (st.b, 1)):
+                k = mesh.panels.index(side.panel)
+                poly = edge_polyline(pattern.panels[side.panel], side.edge, 0.01)
+                length = np.linalg.norm(np.diff(poly, axis=0), axis=1).sum()
+                pts = mesh.rest[pairs[:, column]]
+                assert (mesh.panel_of_vertex[pairs[:, column]] == k).all()
+                # consecutive paired points are one segment apart along the edge
+                step = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+                assert step.max() <= length / (len(pairs) - 1) * 1.0001 + 1e-9
+
+
+def test_pairing_rule_matches_the_placed_geometry(reference_dir):
+    """Edge a runs against edge b unless right_wrong: in GarmentCode's examples that
+    pairing puts the ends nearer in 3D than the other way for almost every stitch."""
+    agree = total = 0
+    for _, pattern in _examples(reference_dir):
+        for st in pattern.stitches:
+            ends = []
+            for side in (st.a, st.b):
+                panel = pattern.panels[side.panel]
+                w = to_world(panel, edge_polyline(panel, side.edge, 0.1))
+                ends.append((w[0], w[-1]))
+            (a0, a1), (b0, b1) = ends
+            against = np.linalg.norm(a0 - b1) + np.linalg.norm(a1 - b0)
+            along = np.linalg.norm(a0 - b0) + np.linalg.norm(a1 - b1)
+            rule_says_against = not st.right_wrong
+            agree += (against < along) == rule_says_against
+            total += 1
+    assert total == 110
+    assert agree >= 106
+
+
+def test_resolution_sets_the_edge_length(skirt):
+    fine, coarse = mesh_garment(skirt, 2.0), mesh_garment(skirt, 6.0)
+    for mesh, h in ((fine, 2.0), (coarse, 6.0)):
+        e = mesh.edges()
+        length = np.linalg.norm(mesh.rest[e[:, 0]] - mesh.rest[e[:, 1]], axis=1)
+        assert 0.6 * h < np.median(length) < 1.2 * h
+    assert len(fine.vertices) > 6 * len(coarse.vertices)
+
+
+def test_bad_resolution_is_refused(skirt):
+    from aipparel.drape import DrapeSettings
+    from aipparel.drape.mesh import MeshError
+
+    with pytest.raises(MeshError):
+        mesh_garment(skirt, 0.0)
+    with pytest.raises(ValueError, match="time_limit"):
+        DrapeSettings(time_limit=0)
+
+
+# ----------------------------------------------------------------------- simulation
+
+newton = pytest.importorskip("newton")
+
+
+@pytest.fixture(scope="module")
+def skirt_drape(skirt):
+    from aipparel.drape import DrapeSettings, drape
+
+    return drape(skirt, settings=DrapeSettings(resolution=COARSE), device="cpu")
+
+
+def test_a_skirt_drapes_soundly_and_the_report_is_true(skirt_drape):
+    from aipparel.drape.simulate import CM, BodyQuery
+
+    r, rep = skirt_drape, skirt_drape.report
+    assert rep.stable and rep.on_body
+    assert rep.sound, rep.reasons
+    q = r.positions
+    assert np.isfinite(q).all()
+    # the report's figures, recomputed from the settled positions
+    gaps = np.linalg.norm(q[r.mesh.pairs[:, 0]] - q[r.mesh.pairs[:, 1]], axis=1)
+    assert rep.seam_gap_max == pytest.approx(gaps.max(), abs=1e-3)
+    assert rep.seam_gap_mean == pytest.approx(gaps.mean(), abs=1e-3)
+    _, signed, _ = BodyQuery(r.body_vertices * CM, r.body_faces).query(q * CM)
+    assert rep.inside_share == pytest.approx(float((signed < 0).mean()), abs=1e-4)
+    e = r.mesh.edges()
+    stretch = np.linalg.norm(q[e[:, 0]] - q[e[:, 1]], axis=1) / np.linalg.norm(
+        r.mesh.vertices[e[:, 0]] - r.mesh.vertices[e[:, 1]], axis=1
+    )
+    assert rep.stretch_max == pytest.approx(stretch.max(), rel=1e-3)
+    # the seams were open before (the panels stand apart) and are closed now
+    before = np.linalg.norm(
+        r.mesh.vertices[r.mesh.pairs[:, 0]] - r.mesh.vertices[r.mesh.pairs[:, 1]], axis=1
+    )
+    assert before.mean() > 10 * gaps.mean()
+    # it hangs from the hips: its top edge between the hips and the bust
+    assert 80 < q[:, 1].max() < 125
+    assert rep.steps > 0 and rep.time_s > 0
+
+
+def test_draped_files_glb_obj_and_pictures(skirt_drape, tmp_path):
+    import trimesh
+    from PIL import Image
+
+    from aipparel.data.images import draped_images
+    from aipparel.drape.output import write_draped, write_report
+
+    glb = write_draped(skirt_drape, tmp_path / "skirt.glb")
+    scene = trimesh.load(glb)
+    assert set(scene.geometry) == {"skirt_front", "skirt_back", "body"}
+    obj = write_draped(skirt_drape, tmp_path / "skirt.obj")
+    text = obj.read_text()
+    assert "o body" in text and "o skirt_front" in text
+    assert (tmp_path / "skirt.mtl").is_file()
+    report = json.loads(write_report(skirt_drape, tmp_path / "r.json").read_text())
+    assert report["sound"] is True and report["solver"] == "newton SolverVBD"
+    pics = draped_images(skirt_drape, size=128)
+    import io
+
+    front = np.asarray(Image.open(io.BytesIO(pics.front)).convert("RGB")).astype(int)
+    assert front.shape == (128, 128, 3)
+    colour = np.abs(front - front.mean(axis=2, keepdims=True)).sum(axis=2) > 40
+    assert colour.mean() > 0.05  # the coloured garment fills part of the square
+
+
+def test_a_stitch_between_incompatible_edges_is_not_sound(skirt):
+    from aipparel.drape import DrapeSettings, drape
+
+    # the front's hem sewn to the back's side seam: lengths and places disagree
+    front, back = skirt.panels["skirt_front"], skirt.panels["skirt_back"]
+    lengths = [
+        np.linalg.norm(np.diff(edge_polyline(front, i, 0.1), axis=0), axis=1).sum()
+        for i in range(len(front.edges))
+    ]
+    hem = int(
+        np.argmax([edge_polyline(front, i, 0.1)[:, 1].mean() * -1 for i in range(len(front.edges))])
+    )
+    used = {(s.a.panel, s.a.edge) for s in skirt.stitches} | {
+        (s.b.panel, s.b.edge) for s in skirt.stitches
+    }
+    assert ("skirt_front", hem) not in used and lengths[hem] > 20
+    first = skirt.stitches[0]
+    other = first.b if first.b.panel == "skirt_back" else first.a
+    broken = replace(
+        skirt, stitches=(Stitch(StitchSide("skirt_front", hem), other),) + skirt.stitches[1:]
+    )
+    rep = drape(broken, settings=DrapeSettings(resolution=COARSE), device="cpu").report
+    assert not rep.sound
+    assert any("seams open" in r or "overstretched" in r or "unstable" in r for r in rep.reasons)
+    assert not math.isnan(rep.seam_gap_max)
+    del back
+
+
+def test_the_time_limit_stops_the_simulation(skirt):
+    from aipparel.drape import DrapeSettings, drape
+
+    rep = drape(
+        skirt, settings=DrapeSettings(resolution=COARSE, time_limit=0.5), device="cpu"
+    ).report
+    assert rep.stopped == "time limit"
+    assert not rep.sound
+    assert any("time limit" in r for r in rep.reasons)
+    assert rep.time_s < 10
+
+
+def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "aipparel.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=600,
+    )
+
+
+def test_cli_drape_far_panel_reports_and_exits_1(skirt, tmp_path):
+    far = dict(skirt.panels)
+    far["skirt_back"] = replace(far["skirt_back"], translation=(0.0, 400.0, -300.0))
+    spec = replace(skirt, panels=far).save(tmp_path / "far_specification.json")
+    res = _cli("drape", str(spec), "-o", str(tmp_path / "out"), "--resolution", "6", cwd=tmp_path)
+    assert res.returncode == 1, res.stderr
+    assert "NOT SOUND" in res.stdout and "because" in res.stdout
+    report = json.loads((tmp_path / "out" / "far_drape_report.json").read_text())
+    assert report["sound"] is False and report["reasons"]
+    for suffix in ("_draped.glb", "_draped.obj", "_draped_front.png", "_draped_back.png"):
+        assert (tmp_path / "out" / f"far{suffix}").is_file()
+
+
+def test_cli_drape_bad_input_is_one_line(tmp_path):
+    res = _cli("drape", str(tmp_path / "missing.json"), cwd=tmp_path)
+    assert res.returncode == 2
+    assert len(res.stderr.strip().splitlines()) == 1 and "missing.json" in res.stderr
+    broken = tmp_path / "broken.json"
+    broken.write_text('{"pattern": {"panels": ')
+    res = _cli("drape", str(broken), cwd=tmp_path)
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
+    res = _cli("drape", str(broken), "--resolution", "0", cwd=tmp_path)
+    assert res.returncode == 2 and "resolution" in res.stderr
