@@ -33,7 +33,7 @@ Softer seams (1e3 to 1e4) leave gaps of 7 to 14 cm.
 vertex thrown away, no edge stretched past ``explode_stretch``), the seams are
 closed (largest gap at most ``max_seam_gap`` cm), the garment is out of the body
 (at most ``max_inside`` of its vertices inside), it stays on the body (it did not
-slide off: its lowest point is above the floor, ``floor_cm``), and the cloth is not
+slide off: its median vertex height dropped at most ``max_drop`` cm), and the cloth is not
 overstretched (the 99th percentile of edge stretch at most ``max_stretch``; the
 largest is reported too, a single sliver edge at a dart tip can reach 2 to 4).
 """
@@ -57,12 +57,13 @@ class DrapeSettings:
 
     resolution: float = 3.0  # cm, mesh edge length
     dt: float = 1.0 / 300.0  # s per step
-    iterations: int = 10  # VBD iterations per step
+    iterations: int = 10  # VBD iterations per step (5 halves the time; seams close less)
     close_steps: int = 150
     hold_steps: int = 80
     settle_min_steps: int = 60
     settle_max_steps: int = 370
     rest_speed: float = 2.0  # cm/s, 99th percentile vertex speed at rest
+    air_damping: float = 20.0  # 1/s: velocities shrink by exp(-air_damping * dt) each step
     density: float = 0.2  # kg/m^2, a light cotton
     stretch_ke: float = 1.0e5
     bend_ke: float = 1.0e-4
@@ -79,7 +80,7 @@ class DrapeSettings:
     max_inside: float = 0.005  # share of vertices
     max_stretch: float = 1.5  # 99th percentile of edge length / rest length
     explode_stretch: float = 3.0  # more than 1% of the edges past this: unstable
-    floor_cm: float = 0.0  # the body's feet are at y = 0
+    max_drop: float = 20.0  # cm: a garment whose median height drops more slid off
 
     def __post_init__(self) -> None:
         for name in ("resolution", "dt", "density", "stretch_ke", "seam_ke", "contact_ke"):
@@ -109,6 +110,7 @@ class DrapeReport:
     on_body: bool
     steps: int
     time_s: float
+    speed_p99: float  # cm/s at the end: the 99th percentile vertex speed
     stopped: str  # "rest", "steps", "time limit", "unstable"
     vertices: int
     triangles: int
@@ -136,8 +138,8 @@ _KERNELS = None
 
 
 def _kernels():
-    """The Warp kernel of the body queries (closest point, signed distance),
-    defined once Warp is imported."""
+    """The Warp kernels of the body query (closest point, signed distance) and of
+    the velocity damping, defined once Warp is imported."""
     global _KERNELS
     if _KERNELS is None:
         import warp as wp
@@ -162,7 +164,12 @@ def _kernels():
                 distance[i] = 100.0
                 direction[i] = wp.vec3(0.0, 1.0, 0.0)
 
-        _KERNELS = closest
+        @wp.kernel
+        def damp(velocity: wp.array(dtype=wp.vec3), factor: float):
+            i = wp.tid()
+            velocity[i] = velocity[i] * factor
+
+        _KERNELS = (closest, damp)
     return _KERNELS
 
 
@@ -192,7 +199,7 @@ class BodyQuery:
         signed = wp.zeros(n, dtype=float)
         normal = wp.zeros(n, dtype=wp.vec3)
         wp.launch(
-            _kernels(),
+            _kernels()[0],
             dim=n,
             inputs=[self.mesh.id, wp.array(np.asarray(points_m, dtype=np.float32), dtype=wp.vec3)],
             outputs=[nearest, signed, normal],
@@ -291,11 +298,14 @@ def simulate(
     edges = mesh.edges()
     rest_len = np.linalg.norm(v0[edges[:, 0]] - v0[edges[:, 1]], axis=1) / CM
     rest_len = np.maximum(rest_len, 1e-6)
+    damp_kernel = _kernels()[1]
+    damping = float(np.exp(-s.air_damping * s.dt))
     closing = s.close_steps + s.hold_steps
     total = closing + s.settle_max_steps
     stopped, stable, settled = "steps", True, False
     q_prev = v0
     step = 0
+    speed_p99 = 0.0
     for step in range(1, total + 1):
         if step <= s.close_steps and (step % 5 == 0 or step == s.close_steps):
             model.spring_rest_length.assign((rest0 * (1 - step / s.close_steps)).astype(np.float32))
@@ -310,6 +320,8 @@ def simulate(
         state_0.clear_forces()
         solver.step(state_0, state_1, control, contacts, s.dt)
         state_0, state_1 = state_1, state_0
+        if damping < 1.0:
+            wp.launch(damp_kernel, dim=model.particle_count, inputs=[state_0.particle_qd, damping])
         if step % 10 == 0 or step == total:
             q = state_0.particle_q.numpy()[:n_v].astype(float)
             if not np.isfinite(q).all() or np.abs(q).max() > 10.0:
@@ -319,9 +331,11 @@ def simulate(
             if torn.mean() > 0.01:
                 stable, stopped = False, "unstable"
                 break
+            speed_p99 = float(
+                np.percentile(np.linalg.norm(q - q_prev, axis=1) / (10 * s.dt) / CM, 99)
+            )
             if step > closing + s.settle_min_steps:
-                speed = np.linalg.norm(q - q_prev, axis=1) / (10 * s.dt) / CM
-                if np.percentile(speed, 99) < s.rest_speed:
+                if speed_p99 < s.rest_speed:
                     settled, stopped = True, "rest"
                     break
             q_prev = q
@@ -337,13 +351,15 @@ def simulate(
     return DrapeResult(
         mesh=mesh,
         positions=q / CM,
-        report=_report(mesh, q, body, edges, rest_len, s, stable, settled, stopped, step, elapsed),
+        report=_report(
+            mesh, q, body, edges, rest_len, s, stable, settled, stopped, step, elapsed, speed_p99
+        ),
         body_vertices=np.asarray(body_vertices_cm, dtype=float),
         body_faces=np.asarray(body_faces, dtype=np.int64),
     )
 
 
-def _report(mesh, q_m, body, edges, rest_len, s, stable, settled, stopped, steps, elapsed):
+def _report(mesh, q_m, body, edges, rest_len, s, stable, settled, stopped, steps, elapsed, speed):
     finite = np.isfinite(q_m).all()
     stable = stable and finite
     q_cm = q_m / CM if finite else np.nan_to_num(q_m / CM)
@@ -357,7 +373,8 @@ def _report(mesh, q_m, body, edges, rest_len, s, stable, settled, stopped, steps
     else:
         inside = 1.0
     stretch = _stretch(mesh, edges, rest_len, q_cm)
-    on_body = bool(finite and q_cm[:, 1].min() > s.floor_cm)
+    drop = float(np.median(mesh.vertices[:, 1]) - np.median(q_cm[:, 1])) if finite else np.inf
+    on_body = bool(drop <= s.max_drop)
     worst = []
     if len(gaps):
         per = {}
@@ -381,7 +398,9 @@ def _report(mesh, q_m, body, edges, rest_len, s, stable, settled, stopped, steps
             f"{inside * 100:.2f}% of the garment is inside the body > {s.max_inside * 100:g}%"
         )
     if not on_body:
-        reasons.append("the garment slid off the body (it reached the floor)")
+        reasons.append(
+            f"the garment slid off the body (it dropped {drop:.0f} cm > {s.max_drop:g} cm)"
+        )
     smax = float(stretch.max()) if len(stretch) else 1.0
     p99 = float(np.percentile(stretch, 99)) if len(stretch) else 1.0
     if p99 > s.max_stretch:
@@ -403,6 +422,7 @@ def _report(mesh, q_m, body, edges, rest_len, s, stable, settled, stopped, steps
         on_body=on_body,
         steps=int(steps),
         time_s=round(elapsed, 2),
+        speed_p99=round(float(speed), 3),
         stopped=stopped,
         vertices=len(mesh.vertices),
         triangles=len(mesh.faces),
