@@ -907,6 +907,12 @@ def data_build(
     rewrite_images: bool = typer.Option(
         False, "--rewrite-images", help="send the front picture with each --rewrite request"
     ),
+    drape: bool = typer.Option(
+        False,
+        "--drape",
+        help="pictures of each garment draped on the body (aipparel drape; 20 to 40 s a "
+        "garment on a CPU, meant for a GPU); garments whose drape is not sound are left out",
+    ),
 ) -> None:
     """Build the dataset: designs, sewing patterns, captions, edit pairs and front/back
     pictures, as train/validation/test Parquet shards. Resumes an interrupted build;
@@ -967,6 +973,7 @@ def data_build(
                 progress=progress,
                 edits_per_garment=edits_per_garment,
                 rewrite=llm,
+                drape=drape,
             )
     except DatasetError as err:
         _fail(str(err), err.code)

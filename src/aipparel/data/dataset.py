@@ -375,6 +375,7 @@ def make_sample(
     source: str = "sampled",
     editor: Callable | None | str = "default",
     edits_per_garment: int = 1,
+    drape: bool = False,
 ) -> tuple[GarmentSample, str | None]:
     """One row, and why it has no edit pair (None when it has one).
 
@@ -385,8 +386,10 @@ def make_sample(
     ``make_edit(design, rng, body=None)``, by default
     :func:`aipparel.data.edits.make_edits` with up to ``edits_per_garment``
     pairs of distinct modifications, or None for no edits. Every built edit gets
-    its own pictures. Raises :class:`GarmentError` when the design cannot be
-    built or read.
+    its own pictures. ``drape``: the pictures show the garment draped on the body
+    (:func:`aipparel.drape.drape`, same renderer and framing) instead of its
+    placed panels; a garment or edit whose drape is not sound is refused. Raises
+    :class:`GarmentError` when the design cannot be built or read.
     """
     try:
         values = DesignSpace.default().to_values(design)
@@ -415,11 +418,12 @@ def make_sample(
     pairs, unpaired = _edit_of(
         values, seed, garment_id, body, editor, pattern, k=edits_per_garment, measures=measures
     )
-    images = garment_images(pattern, image_size)
+    pictures_of = _draped_pictures if drape else garment_images
+    images = pictures_of(pattern, image_size)
     edits = []
     for pair in pairs:
         built = pair.pattern is not None
-        pictures = garment_images(pair.pattern, image_size) if built else None
+        pictures = pictures_of(pair.pattern, image_size) if built else None
         edits.append(
             {
                 "rule": pair.rule,
@@ -519,6 +523,21 @@ def _row_stats(s: GarmentSample) -> dict:
     }
 
 
+def _draped_pictures(pattern: Pattern, size: int):
+    """Front and back pictures of ``pattern`` draped on the mean body; a drape that
+    is not sound is a :class:`GarmentError` (the garment is not kept)."""
+    from aipparel.data.images import draped_images
+    from aipparel.drape import DrapeError, drape
+
+    try:
+        result = drape(pattern)
+    except DrapeError as err:
+        raise GarmentError(f"drape: {err}") from None
+    if not result.report.sound:
+        raise GarmentError(f"drape not sound: {result.report.reasons[0]}")
+    return draped_images(result, size)
+
+
 # --------------------------------------------------------------------------- attempts
 
 
@@ -533,6 +552,7 @@ class _Job:
     space: DesignSpace | None = None  # sampled builds: the space drawn from
     edits_per_garment: int = 1
     rewrite: Any = None  # an LLMConfig, or None
+    drape: bool = False  # pictures of the garment draped on the body
 
 
 def _run_attempt(job: _Job, item: tuple[str, Any, Any]) -> tuple[str, Any, Any]:
@@ -564,6 +584,7 @@ def _run_attempt(job: _Job, item: tuple[str, Any, Any]) -> tuple[str, Any, Any]:
             source=job.source,
             editor="default" if job.edits_per_garment > 0 else None,
             edits_per_garment=max(1, job.edits_per_garment),
+            drape=job.drape,
         )
     except GarmentError as err:
         return "skip", err.reason, None
@@ -824,6 +845,7 @@ def build_dataset(
     progress: Callable[[int, int], None] | None = None,
     edits_per_garment: int = 1,
     rewrite: Any = None,
+    drape: bool = False,
     _stop_after_blocks: int | None = None,
 ) -> BuildReport:
     """Build (or resume, or find up to date) the dataset in ``out``.
@@ -837,6 +859,9 @@ def build_dataset(
     ``rewrite``: an :class:`aipparel.data.rewrite.LLMConfig` (``--rewrite URL``):
     each description and occasion is passed through that endpoint, cached,
     checked by re-reading its claims and kept only when nothing is contradicted.
+    ``drape``: pictures of each garment draped on the body (Newton, about 20 to 40 s
+    a garment on two CPU cores; meant for a GPU); garments whose drape is not
+    sound are left out, counted under their reason.
     See the module docstring for the layout and the guarantees.
     """
     out = Path(out)
@@ -890,6 +915,8 @@ def build_dataset(
         "max_attempts": max_attempts,
         "num": total,  # the last block stops where ``num`` garments exist
     }
+    if drape:  # only when asked, so that builds from before the option stay up to date
+        recipe["drape"] = True
     args = {**recipe, "shard_rows": shard_rows}
     manifest_path = out / "build.json"
     work = out / ".work"
@@ -929,6 +956,7 @@ def build_dataset(
         space,
         edits_per_garment,
         rewrite,
+        drape,
     )
     n_blocks = math.ceil(max_attempts / block)
     rows_done = 0

@@ -12,8 +12,9 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from aipparel.drape import simulate as _simulation
 from aipparel.drape.mesh import GarmentMesh, MeshError, mesh_garment
-from aipparel.drape.simulate import DrapeReport, DrapeResult, DrapeSettings, simulate
+from aipparel.drape.simulate import DrapeReport, DrapeResult, DrapeSettings
 from aipparel.pattern.spec import Pattern
 
 
@@ -46,7 +47,9 @@ def drape(
         raise DrapeError(str(err)) from None
     if not len(mesh.faces):
         raise DrapeError("the pattern has no panels to drape")
-    return simulate(mesh, body.vertices, body.faces, s, progress=progress, device=device)
+    return _simulation.simulate(
+        mesh, body.vertices, body.faces, s, progress=progress, device=device
+    )
 
 
 __all__ = [

@@ -37,6 +37,8 @@ from aipparel.pattern.spec import Pattern
 CURVE_TOLERANCE = 0.01
 #: lattice points stay this many spacings inside the outline
 LATTICE_CLEARANCE = 0.6
+#: triangles smaller than this many squared spacings are dropped (flat ones)
+MIN_AREA = 1e-4
 
 
 class MeshError(ValueError):
@@ -132,6 +134,11 @@ def mesh_panel(panel, counts: list[int], resolution: float):
     tri = Delaunay(points).simplices
     centre = points[tri].mean(axis=1)
     tri = tri[shapely.contains_xy(shape, centre[:, 0], centre[:, 1])]
+    # no flat triangles: three outline points in a row give one of no area, whose
+    # rest shape the cloth model cannot invert (it locks or tears the cloth there)
+    a, b, c = points[tri[:, 0]], points[tri[:, 1]], points[tri[:, 2]]
+    area = 0.5 * np.abs((b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0])
+    tri = tri[area > MIN_AREA * resolution**2]
     if not len(tri):
         raise MeshError("has no area to mesh")
     # wind every face as the outline is wound: GarmentCode winds each outline so

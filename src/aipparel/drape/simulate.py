@@ -14,8 +14,9 @@ this module schedules the engine and measures what it returns.
    drawn together by a stiff spring whose rest length shrinks from the pair's
    distance to zero. A seam whose straight path would cross the body (its
    midpoint is inside the body or less than ``anchor_offset`` from it: a shoulder
-   seam, a crotch seam) is drawn instead to a fixed point just outside the body
-   above that midpoint, so the cloth wraps around the body, not through it.
+   seam, a hood's neckline) is drawn instead to a fixed point ``anchor_offset``
+   outside the body, the nearest one across the seam (over the shoulder, not
+   through it to its front), so the cloth wraps around the body, not through it.
 2. *Holding* (``hold_steps``, still no gravity): the seams finish closing. At its
    end the anchored pairs are handed over to direct springs of zero length.
 3. *Settling* (gravity on, ``settle_min_steps`` to ``settle_max_steps``): until
@@ -176,7 +177,7 @@ def _kernels():
 def _warp():
     import warp as wp
 
-    wp.config.quiet = True
+    wp.config.log_level = wp.LOG_ERROR  # no banner, no kernel-cache chatter
     wp.init()
     return wp
 
@@ -205,6 +206,35 @@ class BodyQuery:
             outputs=[nearest, signed, normal],
         )
         return nearest.numpy(), signed.numpy(), normal.numpy()
+
+
+def _exit_points(body: BodyQuery, start, chord, offset: float, fallback, reach: float = 0.4):
+    """For each seam midpoint ``start`` (m) inside or near the body, the nearest point
+    at least ``offset`` outside it along a direction across the seam's ``chord``
+    (16 directions in the plane perpendicular to it): over a shoulder rather than
+    through it to its front, round the neck rather than into the face. A chord of
+    zero length, or no way out within ``reach``, takes ``fallback`` (the nearest
+    surface point, pushed out along its normal)."""
+    n = len(start)
+    c = chord / np.maximum(np.linalg.norm(chord, axis=1, keepdims=True), 1e-12)
+    helper = np.where(np.abs(c[:, 1:2]) < 0.9, [[0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0]])
+    u = np.cross(c, helper)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    w = np.cross(c, u)
+    angles = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
+    dirs = np.cos(angles)[None, :, None] * u[:, None] + np.sin(angles)[None, :, None] * w[:, None]
+    ts = np.arange(0.005, reach + 1e-9, 0.005)
+    pts = start[:, None, None, :] + dirs[:, :, None, :] * ts[None, None, :, None]
+    _, signed, _ = body.query(pts.reshape(-1, 3))
+    out = signed.reshape(n, len(angles), len(ts)) >= offset
+    first = np.where(out.any(axis=2), out.argmax(axis=2), len(ts))  # first step outside
+    best = first.min(axis=1)
+    which = first.argmin(axis=1)
+    found = best < len(ts)
+    ok = found & (np.linalg.norm(chord, axis=1) > 1e-6)
+    rows = np.arange(n)
+    exits = start + dirs[rows, which] * ts[np.minimum(best, len(ts) - 1)][:, None]
+    return np.where(ok[:, None], exits, fallback)
 
 
 def _stretch(mesh: GarmentMesh, edges: np.ndarray, rest_length: np.ndarray, q_cm: np.ndarray):
@@ -243,7 +273,11 @@ def simulate(
         mid = 0.5 * (v0[pairs[:, 0]] + v0[pairs[:, 1]])
         nearest, signed, normal = body.query(mid)
         crossing = signed < offset
-        anchors = np.where(crossing[:, None], nearest + normal * offset, mid)
+        anchors = mid.copy()
+        if crossing.any():
+            chord = v0[pairs[crossing, 1]] - v0[pairs[crossing, 0]]
+            fallback = nearest[crossing] + normal[crossing] * offset
+            anchors[crossing] = _exit_points(body, mid[crossing], chord, offset, fallback)
     else:
         crossing = np.zeros(0, dtype=bool)
         anchors = np.zeros((0, 3))
@@ -281,6 +315,10 @@ def simulate(
     )
     b.color(include_bending=True)
     model = b.finalize(device=device)
+    if len(crossing_idx):  # anchors stay where they are: not simulated
+        flags = model.particle_flags.numpy()
+        flags[n_v:] &= ~int(newton.ParticleFlags.ACTIVE)
+        model.particle_flags.assign(flags)
     model.soft_contact_ke = s.contact_ke
     model.soft_contact_kd = 0.0
     model.soft_contact_mu = s.friction
