@@ -91,6 +91,26 @@ def test_validate_render_export(client, garment) -> None:
         assert magic in r.content[:400], to
 
 
+def test_drape_answers_report_and_pictures(client, garment) -> None:
+    """/v1/drape runs a real (coarse) Newton drape and returns its report and pictures."""
+    pytest.importorskip("newton")
+    import base64
+
+    spec = to_spec(garment)
+    r = client.post("/v1/drape", json={"pattern": spec, "resolution": 8})
+    assert r.status_code == 200, r.text
+    body = r.json()
+    rep = body["report"]
+    assert rep["solver"] == "newton SolverVBD" and rep["resolution"] == 8
+    assert rep["sound"] == (not rep["reasons"])
+    assert rep["stable"] and rep["steps"] > 0
+    for view in ("front_png", "back_png"):
+        img = Image.open(io.BytesIO(base64.b64decode(body[view])))
+        assert img.size == (384, 384)
+    r = client.post("/v1/drape", json={"pattern": spec, "resolution": 0.1})
+    assert r.status_code == 422 and r.json()["field"] == "resolution"
+
+
 def test_bad_input_is_4xx_naming_the_field(client, garment) -> None:
     spec = to_spec(garment)
     broken = json.loads(json.dumps(spec))

@@ -160,6 +160,7 @@ def create_app(model=None, runner=None, max_new_tokens: int = 1500):
         return state["model"]
 
     batcher = Batcher(get_model, runner)
+    drape_lock = asyncio.Lock()
     app = FastAPI(
         title="aipparel",
         description="Sewing patterns from words, pictures, occasions and edit instructions.",
@@ -342,6 +343,46 @@ def create_app(model=None, runner=None, max_new_tokens: int = 1500):
             "obj": "model/obj",
         }[to]
         return FileResponse(path, media_type=media, filename=path.name)
+
+    @app.post("/v1/drape")
+    async def drape_route(request: Request):
+        """The pattern simulated on the body (``aipparel drape``): the report, and the
+        front and back pictures as base64 PNG. ``resolution``: mesh edge length, cm."""
+        import base64
+
+        from aipparel.data.images import draped_images
+        from aipparel.drape import DrapeError, DrapeSettings, drape
+        from aipparel.pattern.validate import validate
+
+        body, pattern = await _pattern_body(request)
+        try:
+            resolution = float(body.get("resolution", 3.0))
+        except (TypeError, ValueError):
+            raise ApiError(422, "resolution: a number of cm", "resolution") from None
+        if not 1.0 <= resolution <= 20.0:
+            raise ApiError(
+                422, f"resolution: between 1 and 20 cm, got {resolution:g}", "resolution"
+            )
+        errors = [f for f in validate(pattern) if f.severity == "error"]
+        if errors:
+            raise ApiError(422, f"pattern: invalid, cannot be draped: {errors[0]}", "pattern")
+
+        def run() -> dict:
+            started = time.perf_counter()
+            result = drape(pattern, settings=DrapeSettings(resolution=resolution, time_limit=120))
+            pics = draped_images(result, size=384)
+            return {
+                "report": result.report.to_json(),
+                "front_png": base64.b64encode(pics.front).decode(),
+                "back_png": base64.b64encode(pics.back).decode(),
+                "seconds": time.perf_counter() - started,
+            }
+
+        async with drape_lock:  # one simulation at a time: each takes the CPU
+            try:
+                return await asyncio.get_running_loop().run_in_executor(None, run)
+            except DrapeError as err:
+                raise ApiError(422, f"pattern: cannot be draped: {err}", "pattern") from None
 
     @app.post("/v1/generate")
     async def generate_route(

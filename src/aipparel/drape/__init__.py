@@ -10,6 +10,7 @@ GLB, OBJ and JSON; the pictures are drawn by :func:`aipparel.data.images.draped_
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 from aipparel.drape import simulate as _simulation
@@ -32,6 +33,8 @@ def drape(
     """Drape ``pattern`` on ``body``: a packaged body's name (GarmentCode's
     ``mean_all`` by default) or any object with ``vertices`` (V, 3) in cm (y up,
     feet at y = 0, facing +z) and ``faces`` (F, 3), closed and wound outward.
+    A mesh that would have more than ``settings.max_vertices`` vertices is made
+    coarser to about that many (the report's ``resolution`` says what was used).
     """
     s = settings or DrapeSettings()
     if isinstance(body, str):
@@ -43,6 +46,10 @@ def drape(
             raise DrapeError(str(err)) from None
     try:
         mesh = mesh_garment(pattern, s.resolution)
+        if s.max_vertices and len(mesh.vertices) > s.max_vertices:
+            # time grows with the vertices: a long dress at 3 cm has 3,900 of them
+            coarser = s.resolution * math.sqrt(len(mesh.vertices) / s.max_vertices)
+            mesh = mesh_garment(pattern, round(coarser, 2))
     except MeshError as err:
         raise DrapeError(str(err)) from None
     if not len(mesh.faces):

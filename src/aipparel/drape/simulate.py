@@ -57,6 +57,7 @@ class DrapeSettings:
     """What the drape does; the defaults are the measured ones (module docstring)."""
 
     resolution: float = 3.0  # cm, mesh edge length
+    max_vertices: int = 3000  # a finer mesh is coarsened to about this many (0: never)
     dt: float = 1.0 / 300.0  # s per step
     iterations: int = 10  # VBD iterations per step (5 halves the time; seams close less)
     close_steps: int = 150
