@@ -32,6 +32,7 @@ def main() -> None:
     ap.add_argument("--reference", type=Path, default=DEFAULT_REFERENCE)
     ap.add_argument("--per-family", type=int, default=20, help="generated garments per family")
     ap.add_argument("--families", type=int, default=0, help="at most this many families (0: all)")
+    ap.add_argument("--only", default="", help="comma-separated families to run (default: all)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--resolution", type=float, default=3.0)
     ap.add_argument("--no-examples", action="store_true", help="skip GarmentCode's examples")
@@ -54,6 +55,8 @@ def main() -> None:
             if len(by_family[fam]) < args.per_family:
                 by_family[fam].append(g)
         families = sorted(by_family)
+        if args.only:
+            families = [f for f in families if f in args.only.split(",")]
         if args.families:
             families = families[: args.families]
         for fam in families:

@@ -264,3 +264,22 @@ def test_cli_drape_bad_input_is_one_line(tmp_path):
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
     res = _cli("drape", str(broken), "--resolution", "0", cwd=tmp_path)
     assert res.returncode == 2 and "resolution" in res.stderr
+
+
+def test_dataset_pictures_from_the_drape():
+    """``data build --drape``: a row's pictures show the settled garment, in the
+    dataset's frame and size; undraped and draped pictures differ."""
+    import io
+
+    from PIL import Image
+
+    from aipparel.data.dataset import make_sample
+
+    garment = list(generate(21, 0))[20]
+    plain, _ = make_sample(garment.design, garment_id="skirt", editor=None)
+    draped, _ = make_sample(garment.design, garment_id="skirt", editor=None, drape=True)
+    assert draped.description == plain.description  # only the pictures change
+    a = np.asarray(Image.open(io.BytesIO(plain.front_png)).convert("RGB"), dtype=int)
+    b = np.asarray(Image.open(io.BytesIO(draped.front_png)).convert("RGB"), dtype=int)
+    assert a.shape == b.shape == (256, 256, 3)
+    assert np.abs(a - b).mean() > 5

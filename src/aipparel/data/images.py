@@ -1,9 +1,11 @@
 """Front and back pictures of a garment for the dataset: shaded panels on a body.
 
 GarmentCodeData pairs every pattern with renders of the garment draped on a body
-by a cloth simulator. There is no simulator here, so the dataset stands in a
-simpler picture: each panel is put where the pattern places it in 3D (its
-rotation and translation, the flat panels around the body before draping), in
+by a cloth simulator. Draping takes 10 to 60 s a garment on a CPU
+(:mod:`aipparel.drape`; :func:`draped_images` draws a drape), so by default
+the dataset stands in a simpler picture: each panel is put where the pattern
+places it in 3D (its rotation and translation, the flat panels around the body
+before draping), in
 front of GarmentCode's mean body (:func:`aipparel.garments.body.body_mesh`), and
 both are drawn by one small renderer:
 

@@ -220,7 +220,7 @@ def _exit_points(body: BodyQuery, start, chord, offset: float, fallback, reach: 
     c = chord / np.maximum(np.linalg.norm(chord, axis=1, keepdims=True), 1e-12)
     helper = np.where(np.abs(c[:, 1:2]) < 0.9, [[0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0]])
     u = np.cross(c, helper)
-    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-12)  # 0 for a zero chord
     w = np.cross(c, u)
     angles = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
     dirs = np.cos(angles)[None, :, None] * u[:, None] + np.sin(angles)[None, :, None] * w[:, None]
@@ -238,7 +238,8 @@ def _exit_points(body: BodyQuery, start, chord, offset: float, fallback, reach: 
     return np.where(ok[:, None], exits, fallback)
 
 
-def _stretch(mesh: GarmentMesh, edges: np.ndarray, rest_length: np.ndarray, q_cm: np.ndarray):
+def _stretch(edges: np.ndarray, rest_length: np.ndarray, q_cm: np.ndarray) -> np.ndarray:
+    """Edge length over rest length, per mesh edge."""
     length = np.linalg.norm(q_cm[edges[:, 0]] - q_cm[edges[:, 1]], axis=1)
     return length / rest_length
 
@@ -366,7 +367,7 @@ def simulate(
             if not np.isfinite(q).all() or np.abs(q).max() > 10.0:
                 stable, stopped = False, "unstable"
                 break
-            torn = _stretch(mesh, edges, rest_len, q / CM) > s.explode_stretch
+            torn = _stretch(edges, rest_len, q / CM) > s.explode_stretch
             if torn.mean() > 0.01:
                 stable, stopped = False, "unstable"
                 break
@@ -411,7 +412,7 @@ def _report(mesh, q_m, body, edges, rest_len, s, stable, settled, stopped, steps
         inside = float((signed < 0).mean())
     else:
         inside = 1.0
-    stretch = _stretch(mesh, edges, rest_len, q_cm)
+    stretch = _stretch(edges, rest_len, q_cm)
     drop = float(np.median(mesh.vertices[:, 1]) - np.median(q_cm[:, 1])) if finite else np.inf
     on_body = bool(drop <= s.max_drop)
     worst = []
