@@ -283,3 +283,13 @@ def test_dataset_pictures_from_the_drape():
     b = np.asarray(Image.open(io.BytesIO(draped.front_png)).convert("RGB"), dtype=int)
     assert a.shape == b.shape == (256, 256, 3)
     assert np.abs(a - b).mean() > 5
+
+
+def test_a_pattern_without_stitches_falls_and_is_reported(skirt):
+    from aipparel.drape import DrapeSettings, drape
+
+    loose = replace(skirt, stitches=())
+    rep = drape(loose, settings=DrapeSettings(resolution=COARSE), device="cpu").report
+    assert rep.seam_pairs == 0 and rep.seam_gap_max == 0.0
+    assert not rep.sound and not rep.on_body
+    assert any("slid off" in r for r in rep.reasons)

@@ -608,7 +608,9 @@ def generate_command(
         typer.echo(f"{r.task}: {len(r.pattern.panels)} panels, {state}: {paths['specification']}")
         shown = ", ".join(str(p.name) for key, p in paths.items() if key != "specification")
         typer.echo(f"  also {shown} in {out}")
-        if drape and r.pattern.panels:
+        if drape and not r.valid:
+            typer.echo("  not draped: the pattern is not valid (aipparel drape takes valid ones)")
+        elif drape:
             result = _run_drape(r.pattern, "mean_all", 3.0, 300.0, stem)
             try:
                 _say_drape(result, _drape_files(result, out, stem, str(paths["specification"])))

@@ -121,6 +121,26 @@ def _pattern_from(raw: Any, field: str):
         raise ApiError(422, f"{field}: {err}", field) from None
 
 
+def _cm(body: dict, key: str, default: float, lo: float, hi: float) -> float:
+    """The number of cm ``body[key]`` (``default`` when absent), from ``lo`` to ``hi``."""
+    try:
+        value = float(body.get(key, default))
+    except (TypeError, ValueError):
+        raise ApiError(422, f"{key}: a number of cm", key) from None
+    if not lo <= value <= hi:
+        raise ApiError(422, f"{key}: between {lo:g} and {hi:g} cm, got {value:g}", key)
+    return value
+
+
+def _require_valid(pattern, verb: str) -> None:
+    """422 naming the first validation error of ``pattern``, if it has one."""
+    from aipparel.pattern.validate import validate
+
+    errors = [f for f in validate(pattern) if f.severity == "error"]
+    if errors:
+        raise ApiError(422, f"pattern: invalid, cannot be {verb}: {errors[0]}", "pattern")
+
+
 def _findings(pattern) -> list[dict]:
     from aipparel.pattern.validate import validate
 
@@ -294,26 +314,16 @@ def create_app(model=None, runner=None, max_new_tokens: int = 1500):
     async def export_route(request: Request):
         """The pattern as DXF, PDF, SVG, GLB or OBJ (a file download)."""
         from aipparel.pattern.export import FORMATS, export_pattern
-        from aipparel.pattern.validate import validate
 
         body, pattern = await _pattern_body(request)
         to = body.get("to", "dxf")
         if to not in FORMATS:
             raise ApiError(422, f"to: one of {', '.join(FORMATS)}, got {to!r}", "to")
-        try:
-            allowance = float(body.get("seam_allowance", 1.0))
-        except (TypeError, ValueError):
-            raise ApiError(422, "seam_allowance: a number of cm", "seam_allowance") from None
-        if not 0 <= allowance <= 10:
-            raise ApiError(
-                422, f"seam_allowance: between 0 and 10 cm, got {allowance:g}", "seam_allowance"
-            )
+        allowance = _cm(body, "seam_allowance", 1.0, 0.0, 10.0)
         paper = body.get("paper", "a4")
         if paper not in ("a4", "letter", "a0", "plotter"):
             raise ApiError(422, f"paper: a4, letter, a0 or plotter, got {paper!r}", "paper")
-        errors = [f for f in validate(pattern) if f.severity == "error"]
-        if errors:
-            raise ApiError(422, f"pattern: invalid, cannot be exported: {errors[0]}", "pattern")
+        _require_valid(pattern, "exported")
         body_mesh = None
         if to in ("glb", "obj") and body.get("body", True):
             from aipparel.garments.body import body_mesh as load_body
@@ -352,20 +362,10 @@ def create_app(model=None, runner=None, max_new_tokens: int = 1500):
 
         from aipparel.data.images import draped_images
         from aipparel.drape import DrapeError, DrapeSettings, drape
-        from aipparel.pattern.validate import validate
 
         body, pattern = await _pattern_body(request)
-        try:
-            resolution = float(body.get("resolution", 3.0))
-        except (TypeError, ValueError):
-            raise ApiError(422, "resolution: a number of cm", "resolution") from None
-        if not 1.0 <= resolution <= 20.0:
-            raise ApiError(
-                422, f"resolution: between 1 and 20 cm, got {resolution:g}", "resolution"
-            )
-        errors = [f for f in validate(pattern) if f.severity == "error"]
-        if errors:
-            raise ApiError(422, f"pattern: invalid, cannot be draped: {errors[0]}", "pattern")
+        resolution = _cm(body, "resolution", 3.0, 1.0, 20.0)
+        _require_valid(pattern, "draped")
 
         def run() -> dict:
             started = time.perf_counter()

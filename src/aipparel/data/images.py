@@ -239,9 +239,12 @@ def panel_surface(pattern: Pattern, group_base: int = 1) -> Surface:
     )
 
 
-def mesh_surface(vertices, faces, rgb=BODY_RGB, group: int = 0, one_sided: bool = True) -> Surface:
+def mesh_surface(
+    vertices, faces, rgb=BODY_RGB, group=0, one_sided: bool = True, names: tuple[str, ...] = ()
+) -> Surface:
     """A triangle mesh (vertices (V, 3) cm, faces (F, 3), counter-clockwise seen from
-    outside) as one group of polygons in one colour (or ``rgb`` (F, 3) per face)."""
+    outside) as one group of polygons in one colour, or ``rgb`` (F, 3) and
+    ``group`` (F,) per face."""
     v = np.asarray(vertices, dtype=float)
     f = np.asarray(faces, dtype=np.int64)
     a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
@@ -250,6 +253,7 @@ def mesh_surface(vertices, faces, rgb=BODY_RGB, group: int = 0, one_sided: bool 
     keep = length > 0
     f, n = f[keep], n[keep] / length[keep, None]
     colours = np.broadcast_to(np.asarray(rgb, dtype=float), (len(keep), 3))[keep]
+    groups = np.broadcast_to(np.asarray(group, dtype=np.int64), (len(keep),))[keep]
     return Surface(
         points=v,
         index=f.reshape(-1),
@@ -257,8 +261,9 @@ def mesh_surface(vertices, faces, rgb=BODY_RGB, group: int = 0, one_sided: bool 
         normals=n,
         outside=np.ascontiguousarray(colours),
         inside=_inside_colour(colours),
-        group=np.full(len(f), group, dtype=np.int64),
+        group=np.ascontiguousarray(groups),
         one_sided=one_sided,
+        names=names,
     )
 
 
@@ -692,23 +697,12 @@ def draped_surface(result) -> Surface:
     triangles, one group per panel in the panel's colour, drawn two-sided (the
     inside shows only through the garment's openings)."""
     mesh = result.mesh
-    v = np.asarray(result.positions, dtype=float)
-    f = np.asarray(mesh.faces, dtype=np.int64)
-    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
-    n = np.cross(b - a, c - a)
-    length = np.linalg.norm(n, axis=1)
-    keep = length > 0
-    f, n = f[keep], n[keep] / length[keep, None]
-    panel = np.asarray(mesh.panel_of_face, dtype=np.int64)[keep]
+    panel = np.asarray(mesh.panel_of_face, dtype=np.int64)
     palette = np.asarray([_hex_rgb(panel_colour(k)) for k in range(len(mesh.panels))], dtype=float)
-    rgb = palette[panel].reshape(-1, 3)
-    return Surface(
-        points=v,
-        index=f.reshape(-1),
-        offsets=np.arange(0, 3 * len(f) + 1, 3, dtype=np.int64),
-        normals=n,
-        outside=np.ascontiguousarray(rgb),
-        inside=_inside_colour(rgb),
+    return mesh_surface(
+        result.positions,
+        mesh.faces,
+        rgb=palette[panel].reshape(-1, 3),
         group=panel + 1,
         one_sided=False,
         names=tuple(mesh.panels),

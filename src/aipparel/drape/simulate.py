@@ -325,8 +325,9 @@ def simulate(
     model.soft_contact_kd = 0.0
     model.soft_contact_mu = s.friction
     n_anchor_springs = 2 * len(crossing_idx)
-    rest0 = model.spring_rest_length.numpy().copy()
-    stiffness = model.spring_stiffness.numpy().copy()
+    springs = model.spring_count > 0  # a pattern without stitches has none
+    rest0 = model.spring_rest_length.numpy().copy() if springs else None
+    stiffness = model.spring_stiffness.numpy().copy() if springs else None
     gravity = model.gravity.numpy().copy()
     model.gravity.assign(np.zeros_like(gravity))
 
@@ -347,9 +348,9 @@ def simulate(
     step = 0
     speed_p99 = 0.0
     for step in range(1, total + 1):
-        if step <= s.close_steps and (step % 5 == 0 or step == s.close_steps):
+        if springs and step <= s.close_steps and (step % 5 == 0 or step == s.close_steps):
             model.spring_rest_length.assign((rest0 * (1 - step / s.close_steps)).astype(np.float32))
-        if step == closing:  # anchored pairs handed to direct springs; seams stiffened
+        if springs and step == closing:  # anchored pairs to direct springs; seams stiffened
             k = stiffness.copy()
             k[:n_anchor_springs] = 0.0
             k[n_anchor_springs:] = s.seam_hold_ke
