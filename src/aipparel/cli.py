@@ -239,9 +239,7 @@ def export(
     if draped:
         from aipparel.drape.output import write_draped
 
-        result = _run_drape(
-            pattern, "mean_all" if body.lower() == "none" else body, 3.0, 300.0, str(spec)
-        )
+        result = _run_drape(pattern, str(spec), "mean_all" if body.lower() == "none" else body)
         try:
             written = write_draped(result, out, body=body.lower() != "none")
         except OSError as err:
@@ -611,7 +609,7 @@ def generate_command(
         if drape and not r.valid:
             typer.echo("  not draped: the pattern is not valid (aipparel drape takes valid ones)")
         elif drape:
-            result = _run_drape(r.pattern, "mean_all", 3.0, 300.0, stem)
+            result = _run_drape(r.pattern, stem)
             try:
                 _say_drape(result, _drape_files(result, out, stem, str(paths["specification"])))
             except OSError as err:
@@ -640,12 +638,13 @@ def _drape_files(result, out: Path, stem: str, source: str | None = None) -> dic
     return paths
 
 
-def _run_drape(pattern, body: str, resolution: float, time_limit: float, label: str):
-    """Drape with progress lines on stderr; bad settings or an unmeshable pattern -> exit 2."""
+def _run_drape(pattern, label: str, body: str = "mean_all", **options):
+    """Drape with progress lines on stderr; ``options`` override :class:`DrapeSettings`'
+    defaults; bad settings or an unmeshable pattern -> exit 2."""
     from aipparel.drape import DrapeError, DrapeSettings, drape
 
     try:
-        settings = DrapeSettings(resolution=resolution, time_limit=time_limit)
+        settings = DrapeSettings(**options)
     except ValueError as err:
         _fail(f"--resolution/--time-limit: {err}")
 
@@ -692,7 +691,7 @@ def drape_command(
     when the drape is sound, 1 when it is not (the report says why)."""
     pattern = _load_valid(spec)
     stem = spec.name.removesuffix("_specification.json").removesuffix(".json") or "garment"
-    result = _run_drape(pattern, body, resolution, time_limit, str(spec))
+    result = _run_drape(pattern, str(spec), body, resolution=resolution, time_limit=time_limit)
     try:
         paths = _drape_files(result, out, stem, str(spec))
     except OSError as err:

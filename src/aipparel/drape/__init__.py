@@ -52,8 +52,6 @@ def drape(
             mesh = mesh_garment(pattern, round(coarser, 2))
     except MeshError as err:
         raise DrapeError(str(err)) from None
-    if not len(mesh.faces):
-        raise DrapeError("the pattern has no panels to drape")
     return _simulation.simulate(
         mesh, body.vertices, body.faces, s, progress=progress, device=device
     )

@@ -156,6 +156,8 @@ def mesh_garment(pattern: Pattern, resolution: float = 3.0) -> GarmentMesh:
     """Mesh, place and pair ``pattern`` (see the module docstring)."""
     if not resolution > 0:
         raise MeshError(f"resolution must be positive, got {resolution}")
+    if not pattern.panels:
+        raise MeshError("the pattern has no panels to drape")
     counts = segment_counts(pattern, resolution)
     names = tuple(pattern.ordered_panel_names())
     verts, rest, faces, pv, pf, ids = [], [], [], [], [], {}

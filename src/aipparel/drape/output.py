@@ -7,16 +7,12 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
 from aipparel.drape.simulate import DrapeResult
 from aipparel.pattern.export.mesh import METRES, add_body, panel_material, write_scene
-
-
-class _Body:
-    def __init__(self, vertices, faces):
-        self.vertices, self.faces = vertices, faces
 
 
 def draped_scene(result: DrapeResult, body: bool = True):
@@ -37,7 +33,7 @@ def draped_scene(result: DrapeResult, body: bool = True):
         part.visual = trimesh.visual.TextureVisuals(material=panel_material(k))
         scene.add_geometry(part, node_name=name, geom_name=name)
     if body:
-        add_body(scene, _Body(result.body_vertices, result.body_faces))
+        add_body(scene, SimpleNamespace(vertices=result.body_vertices, faces=result.body_faces))
     return scene
 
 
