@@ -8,6 +8,7 @@ after the first drape (the first one also compiles Warp's kernels unless they ar
 cached) and the share of sound drapes.
 
     python benchmarks/bench_drape.py [--per-family 20] [--seed 0] [--resolution 3]
+        [--only FAMILIES] [--names NAMES] [--shard K/N]
 """
 
 from __future__ import annotations
@@ -36,6 +37,14 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--resolution", type=float, default=3.0)
     ap.add_argument("--no-examples", action="store_true", help="skip GarmentCode's examples")
+    ap.add_argument(
+        "--names", default="", help="comma-separated garment names to run (default: all)"
+    )
+    ap.add_argument(
+        "--shard",
+        default="1/1",
+        help="K/N: run every N-th garment from the K-th, to split a run across processes",
+    )
     args = ap.parse_args()
     settings = DrapeSettings(resolution=args.resolution)
 
@@ -62,6 +71,14 @@ def main() -> None:
         for fam in families:
             for g in by_family[fam]:
                 cases.append((fam, g.id, g.pattern))
+
+    if args.names:
+        wanted = set(args.names.split(","))
+        cases = [c for c in cases if c[1] in wanted]
+    shard, shards = (int(x) for x in args.shard.split("/"))
+    if not 1 <= shard <= shards:
+        sys.exit(f"--shard {args.shard}: K must be between 1 and N")
+    cases = cases[shard - 1 :: shards]
 
     rows = []
     for k, (family, name, pattern) in enumerate(cases):

@@ -53,7 +53,14 @@ def drape(
     except MeshError as err:
         raise DrapeError(str(err)) from None
     return _simulation.simulate(
-        mesh, body.vertices, body.faces, s, progress=progress, device=device
+        mesh,
+        body.vertices,
+        body.faces,
+        s,
+        progress=progress,
+        device=device,
+        body_parts=getattr(body, "parts", None),
+        part_names=tuple(getattr(body, "part_names", ())),
     )
 
 

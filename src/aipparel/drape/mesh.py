@@ -23,7 +23,7 @@ around the body, and the vertices of every stitch paired.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
@@ -52,7 +52,12 @@ class GarmentMesh:
     ``vertices`` (V, 3) cm, placed; ``rest`` (V, 2) cm, each vertex in its panel's
     plane; ``faces`` (F, 3); ``panel_of_vertex`` (V,) and ``panel_of_face`` (F,)
     index ``panels``; ``pairs`` (P, 2) vertex pairs to be sewn together, with
-    ``stitch_of_pair`` (P,) the stitch each belongs to.
+    ``stitch_of_pair`` (P,) the stitch each belongs to. ``labels``: each panel's
+    label in the pattern (GarmentCode's ``body``, ``arm``, ``leg``), or None.
+    ``waistline``: the vertices of free (unstitched) edges labelled
+    ``lower_interface``, the top of a skirt, trousers or waistband that nothing above
+    holds, which the simulation holds at the waist's height as GarmentCode's
+    simulator does; ``waist_length`` (cm) their edges' length in all.
     """
 
     vertices: np.ndarray
@@ -64,6 +69,9 @@ class GarmentMesh:
     pairs: np.ndarray
     stitch_of_pair: np.ndarray
     resolution: float
+    labels: tuple[str | None, ...] = ()
+    waistline: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    waist_length: float = 0.0
 
     def edges(self) -> np.ndarray:
         """(E, 2) unique mesh edges, lower index first."""
@@ -160,7 +168,9 @@ def mesh_garment(pattern: Pattern, resolution: float = 3.0) -> GarmentMesh:
         raise MeshError("the pattern has no panels to drape")
     counts = segment_counts(pattern, resolution)
     names = tuple(pattern.ordered_panel_names())
-    verts, rest, faces, pv, pf, ids = [], [], [], [], [], {}
+    verts, rest, faces, pv, pf, ids, waist = [], [], [], [], [], {}, set()
+    waist_length = 0.0
+    sewn = {(side.panel, side.edge) for st in pattern.stitches for side in (st.a, st.b)}
     offset = 0
     for k, name in enumerate(names):
         panel = pattern.panels[name]
@@ -174,6 +184,10 @@ def mesh_garment(pattern: Pattern, resolution: float = 3.0) -> GarmentMesh:
         pv.append(np.full(len(points), k))
         pf.append(np.full(len(tri), k))
         ids[name] = [[offset + i for i in e] for e in edge_ids]
+        for i, (e, ids_e) in enumerate(zip(panel.edges, ids[name], strict=True)):
+            if e.label == "lower_interface" and (name, i) not in sewn:
+                waist.update(ids_e)
+                waist_length += _polyline_length(edge_polyline(panel, i, CURVE_TOLERANCE))
         offset += len(points)
     pairs, owner = [], []
     for s, st in enumerate(pattern.stitches):
@@ -195,4 +209,7 @@ def mesh_garment(pattern: Pattern, resolution: float = 3.0) -> GarmentMesh:
         pairs=np.asarray(pairs, dtype=np.int64).reshape(-1, 2),
         stitch_of_pair=np.asarray(owner, dtype=np.int64),
         resolution=float(resolution),
+        labels=tuple(pattern.panels[name].label for name in names),
+        waistline=np.asarray(sorted(waist), dtype=np.int64),
+        waist_length=float(waist_length),
     )

@@ -76,6 +76,8 @@ class DrapeSettings:
     particle_radius: float = 0.4  # cm
     contact_gap: float = 1.0  # cm, detection distance beyond the radius
     anchor_offset: float = 1.5  # cm outside the body for seams that cross it
+    hold_waist: bool = True  # the waistline held at the waist's height (GarmentCode's attachment)
+    waist_ke: float = 1.0e5  # N/m per waistline vertex, vertically
     time_limit: float = 300.0  # s of wall-clock for the simulation
     # soundness
     max_seam_gap: float = 1.0  # cm
@@ -171,7 +173,20 @@ def _kernels():
             i = wp.tid()
             velocity[i] = velocity[i] * factor
 
-        _KERNELS = (closest, damp)
+        @wp.kernel
+        def follow(
+            q: wp.array(dtype=wp.vec3),
+            vertex: wp.array(dtype=int),
+            anchor: wp.array(dtype=int),
+            height: wp.array(dtype=float),
+        ):
+            # an anchor under or over its vertex, at a fixed height: the spring
+            # between them pulls the vertex up or down only
+            i = wp.tid()
+            p = q[vertex[i]]
+            q[anchor[i]] = wp.vec3(p[0], height[i], p[2])
+
+        _KERNELS = (closest, damp, follow)
     return _KERNELS
 
 
@@ -209,33 +224,181 @@ class BodyQuery:
         return nearest.numpy(), signed.numpy(), normal.numpy()
 
 
-def _exit_points(body: BodyQuery, start, chord, offset: float, fallback, reach: float = 0.4):
-    """For each seam midpoint ``start`` (m) inside or near the body, the nearest point
-    at least ``offset`` outside it along a direction across the seam's ``chord``
-    (16 directions in the plane perpendicular to it): over a shoulder rather than
-    through it to its front, round the neck rather than into the face. A chord of
-    zero length, or no way out within ``reach``, takes ``fallback`` (the nearest
-    surface point, pushed out along its normal)."""
-    n = len(start)
-    c = chord / np.maximum(np.linalg.norm(chord, axis=1, keepdims=True), 1e-12)
-    helper = np.where(np.abs(c[:, 1:2]) < 0.9, [[0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0]])
-    u = np.cross(c, helper)
-    u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-12)  # 0 for a zero chord
-    w = np.cross(c, u)
-    angles = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
-    dirs = np.cos(angles)[None, :, None] * u[:, None] + np.sin(angles)[None, :, None] * w[:, None]
-    ts = np.arange(0.005, reach + 1e-9, 0.005)
-    pts = start[:, None, None, :] + dirs[:, :, None, :] * ts[None, None, :, None]
+def _crossing(body: BodyQuery, a, b, offset: float) -> np.ndarray:
+    """Pairs whose straight seam would run through the body: a point of the segment
+    ``a``-``b`` (m) inside it, or its midpoint closer than ``offset`` to it."""
+    f = np.linspace(0.0, 1.0, 21)
+    pts = a[:, None] * (1 - f[None, :, None]) + b[:, None] * f[None, :, None]
     _, signed, _ = body.query(pts.reshape(-1, 3))
-    out = signed.reshape(n, len(angles), len(ts)) >= offset
-    first = np.where(out.any(axis=2), out.argmax(axis=2), len(ts))  # first step outside
-    best = first.min(axis=1)
-    which = first.argmin(axis=1)
-    found = best < len(ts)
-    ok = found & (np.linalg.norm(chord, axis=1) > 1e-6)
-    rows = np.arange(n)
-    exits = start + dirs[rows, which] * ts[np.minimum(best, len(ts) - 1)][:, None]
-    return np.where(ok[:, None], exits, fallback)
+    signed = signed.reshape(len(a), len(f))
+    return (signed[:, 1:-1] < 0).any(axis=1) | (signed[:, len(f) // 2] < offset)
+
+
+def _anchor_points(
+    body: BodyQuery,
+    a,
+    b,
+    stitch,
+    offset: float,
+    fallback,
+    reach: float = 0.4,
+    turn_cost: float = 0.01,
+    directions: int = 16,
+    own_distance: Callable[[np.ndarray], np.ndarray] | None = None,
+):
+    """Anchors (m) for pairs whose seam crosses the body: for the pair of ends ``a``,
+    ``b``, a point ``offset`` outside the body in the plane that bisects them, from
+    which both ends are reached without passing through the body (over a shoulder
+    rather than through it to its front, round the neck rather than into the face).
+
+    Of the ``directions`` ways out of each pair's midpoint, a seam (the pairs of one
+    ``stitch``, in order along it) takes the one that is shortest in all, at a cost
+    of ``turn_cost`` m for each 1/``directions`` turn between neighbouring pairs: so
+    a seam round an arm goes round it on one side, not half over and half under.
+    ``own_distance`` maps (n, K, 3) points to their distance (m) from the body parts
+    the pair's panels belong on; it is added to each way's length, so a torso seam
+    that crosses an arm goes between the arm and the torso, not round the arm's
+    outside. A pair with no way out within ``reach`` takes ``fallback`` (the nearest
+    surface point, pushed out along its normal)."""
+    n, k_dirs = len(a), directions
+    mid, chord = 0.5 * (a + b), b - a
+    length = np.linalg.norm(chord, axis=1)
+    c = chord / np.maximum(length, 1e-12)[:, None]
+    angles = np.linspace(0.0, 2 * np.pi, k_dirs, endpoint=False)
+    dirs = np.zeros((n, k_dirs, 3))
+    for st in np.unique(stitch):  # one frame per seam, so direction k means the same
+        rows = np.flatnonzero(stitch == st)
+        cs = c[rows] * np.where(c[rows] @ c[rows[0]] < 0, -1.0, 1.0)[:, None]
+        axis = cs.sum(axis=0)
+        axis = axis / np.linalg.norm(axis) if np.linalg.norm(axis) > 1e-9 else np.array([0, 0, 1.0])
+        helper = np.array([0.0, 1.0, 0.0]) if abs(axis[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+        u = np.cross(axis, helper)
+        u /= np.linalg.norm(u)
+        w = np.cross(axis, u)
+        world = np.cos(angles)[:, None] * u + np.sin(angles)[:, None] * w  # (K, 3)
+        proj = (
+            world[None, :, :]
+            - np.einsum("kj,rj->rk", world, c[rows])[:, :, None] * c[rows][:, None, :]
+        )
+        norm = np.linalg.norm(proj, axis=2, keepdims=True)
+        dirs[rows] = np.where(norm > 1e-6, proj / np.maximum(norm, 1e-12), world[None])
+    ts = np.arange(0.005, reach + 1e-9, 0.005)
+    cand = mid[:, None, None, :] + dirs[:, :, None, :] * ts[None, None, :, None]  # n,K,T,3
+    f = np.array([0.25, 0.5, 0.75])
+    ends = np.stack([a, b], axis=1)  # n,2,3
+    # points on the two legs end -> candidate, away from the ends (which may start inside)
+    legs = (
+        ends[:, None, None, :, None, :] * (1 - f)[None, None, None, None, :, None]
+        + cand[:, :, :, None, None, :] * f[None, None, None, None, :, None]
+    )  # n,K,T,2,F,3
+    _, s_cand, _ = body.query(cand.reshape(-1, 3))
+    _, s_legs, _ = body.query(legs.reshape(-1, 3))
+    s_cand = s_cand.reshape(n, k_dirs, len(ts))
+    s_legs = s_legs.reshape(n, k_dirs, len(ts), -1)
+    out = s_cand >= offset
+    clear = out & (s_legs >= 0).all(axis=3)
+    big = len(ts)
+
+    def first(mask):
+        return np.where(mask.any(axis=2), mask.argmax(axis=2), big)
+
+    t_clear, t_out = first(clear), first(out)
+    step = ts[1] - ts[0] if len(ts) > 1 else 0.005
+    # cost of each way out, in m: clear ones first, then merely outside ones
+    cost = np.where(
+        t_clear < big,
+        t_clear * step,
+        np.where(t_out < big, t_out * step + 2 * reach, 10 * reach),
+    )
+    t_pick = np.where(t_clear < big, t_clear, t_out)
+    if own_distance is not None:
+        ways = mid[:, None, :] + dirs * ts[np.minimum(t_pick, big - 1)][:, :, None]
+        cost = cost + own_distance(ways)
+    choice = np.zeros(n, dtype=np.int64)
+    ring = np.arange(k_dirs)
+    turn = np.abs(ring[:, None] - ring[None, :])
+    turn = np.minimum(turn, k_dirs - turn) * turn_cost  # K,K
+    for st in np.unique(stitch):
+        rows = np.flatnonzero(stitch == st)
+        total = cost[rows[0]].copy()
+        back = np.zeros((len(rows), k_dirs), dtype=np.int64)
+        for r in range(1, len(rows)):
+            options = total[:, None] + turn  # from k (rows) to k' (cols)
+            back[r] = options.argmin(axis=0)
+            total = options.min(axis=0) + cost[rows[r]]
+        k = int(total.argmin())
+        for r in range(len(rows) - 1, -1, -1):
+            choice[rows[r]] = k
+            k = int(back[r, k])
+    idx = np.arange(n)
+    tt = t_pick[idx, choice]
+    found = (tt < big) & (length > 1e-6)
+    exits = mid + dirs[idx, choice] * ts[np.minimum(tt, big - 1)][:, None]
+    return np.where(found[:, None], exits, fallback)
+
+
+#: the body parts the cloth of a panel belongs on, by the panel's label (GarmentCode's
+#: panel labels and body segmentation: torso panels on the torso, sleeves on the arms)
+PARTS_OF_LABEL = {
+    "body": ("body",),
+    "arm": ("left_arm", "right_arm"),
+    "leg": ("left_leg", "right_leg"),
+}
+
+
+def _own_part_distance(mesh: GarmentMesh, pairs, body_m, body_parts, part_names):
+    """For the seam ``pairs``: a function from (n, K, 3) points (m) to their distance
+    from the nearest body vertex of the parts the pair's two panels belong on (the
+    nearer of the two); 0 where a panel has no label the body knows. None without a
+    segmented body or panel labels."""
+    if body_parts is None or not any(mesh.labels):
+        return None
+    from scipy.spatial import cKDTree
+
+    trees = {}
+    for label, names in PARTS_OF_LABEL.items():
+        codes = [part_names.index(n) for n in names if n in part_names]
+        chosen = np.isin(body_parts, codes)
+        if chosen.any():
+            trees[label] = cKDTree(np.asarray(body_m, dtype=float)[chosen])
+    if not trees:
+        return None
+    panel_label = [mesh.labels[k] for k in mesh.panel_of_vertex]
+    ends = [[panel_label[i] for i in pair] for pair in pairs]
+
+    def distance(points: np.ndarray) -> np.ndarray:
+        n, k = points.shape[:2]
+        out = np.full((n, k), np.inf)
+        for label, tree in trees.items():
+            rows = [r for r in range(n) if label in ends[r]]
+            if rows:
+                d, _ = tree.query(points[rows].reshape(-1, 3))
+                out[rows] = np.minimum(out[rows], d.reshape(len(rows), k))
+        return np.where(np.isfinite(out), out, 0.0)
+
+    return distance
+
+
+def _girth_below(body_vertices_cm, body_faces, top: float, depth: float = 40.0) -> float:
+    """The body's largest girth (cm, the convex hull of its horizontal cross-section,
+    arms left out) from height ``top`` down to ``depth`` below it: the hips under a
+    waist. A waistline longer than this passes over them."""
+    import trimesh
+    from scipy.spatial import ConvexHull
+
+    mesh = trimesh.Trimesh(np.asarray(body_vertices_cm), np.asarray(body_faces), process=False)
+    centre = float(np.asarray(body_vertices_cm, dtype=float)[:, 0].mean())
+    best = 0.0
+    for y in top - np.arange(0.0, depth + 1e-9, 2.0):
+        sec = mesh.section(plane_origin=(0.0, y, 0.0), plane_normal=(0.0, 1.0, 0.0))
+        if sec is None:
+            continue
+        loops = [loop for loop in sec.discrete if abs(loop[:, 0].mean() - centre) < 25.0]
+        if loops:
+            points = np.vstack(loops)[:, [0, 2]]
+            if len(points) >= 3:
+                best = max(best, float(ConvexHull(points).area))  # in 2D: the perimeter
+    return best
 
 
 def _stretch(edges: np.ndarray, rest_length: np.ndarray, q_cm: np.ndarray) -> np.ndarray:
@@ -251,8 +414,14 @@ def simulate(
     settings: DrapeSettings = DrapeSettings(),
     progress: Callable[[str, int, int], None] | None = None,
     device: str | None = None,
+    body_parts: np.ndarray | None = None,
+    part_names: tuple[str, ...] = (),
 ) -> DrapeResult:
     """Settle ``mesh`` on the body (vertices in cm) and report on it.
+
+    ``body_parts`` (V,) and ``part_names``: the body's segmentation (each vertex's
+    index into ``part_names``), where it has one: seams that cross the body then
+    go round it on the side of the parts their panels belong on (``PARTS_OF_LABEL``).
 
     ``progress(phase, step, total)`` is called every 25 steps. ``device``: a Warp
     device ("cpu", "cuda:0"); the default is Warp's (a GPU where there is one).
@@ -272,14 +441,24 @@ def simulate(
     body = BodyQuery(body_m, body_faces)
     offset = s.anchor_offset * CM
     if n_p:
-        mid = 0.5 * (v0[pairs[:, 0]] + v0[pairs[:, 1]])
-        nearest, signed, normal = body.query(mid)
-        crossing = signed < offset
+        a, b = v0[pairs[:, 0]], v0[pairs[:, 1]]
+        mid = 0.5 * (a + b)
+        crossing = _crossing(body, a, b, offset)
         anchors = mid.copy()
         if crossing.any():
-            chord = v0[pairs[crossing, 1]] - v0[pairs[crossing, 0]]
-            fallback = nearest[crossing] + normal[crossing] * offset
-            anchors[crossing] = _exit_points(body, mid[crossing], chord, offset, fallback)
+            nearest, _, normal = body.query(mid[crossing])
+            fallback = nearest + normal * offset
+            anchors[crossing] = _anchor_points(
+                body,
+                a[crossing],
+                b[crossing],
+                mesh.stitch_of_pair[crossing],
+                offset,
+                fallback,
+                own_distance=_own_part_distance(
+                    mesh, pairs[crossing], body_m, body_parts, part_names
+                ),
+            )
     else:
         crossing = np.zeros(0, dtype=bool)
         anchors = np.zeros((0, 3))
@@ -301,14 +480,22 @@ def simulate(
         particle_radius=s.particle_radius * CM,
     )
     crossing_idx = np.flatnonzero(crossing)
-    for k in crossing_idx:  # fixed anchor particles: mass 0
+    waist = np.asarray(mesh.waistline, dtype=np.int64) if s.hold_waist else np.zeros(0, int)
+    # fixed anchor particles (mass 0): one per crossing pair, then one per waist vertex
+    for k in crossing_idx:
         b.add_particle(wp.vec3(*anchors[k]), wp.vec3(0.0, 0.0, 0.0), 0.0, radius=0.001)
+    for i in waist:
+        b.add_particle(wp.vec3(*v0[i]), wp.vec3(0.0, 0.0, 0.0), 0.0, radius=0.001)
+    waist_anchor = n_v + len(crossing_idx) + np.arange(len(waist))
     # springs: [anchor springs (2 per crossing pair)] + [direct springs (1 per pair)]
+    # + [waist springs (1 per waist vertex)]
     for a_idx, k in enumerate(crossing_idx):
         for end in pairs[k]:
             b.add_spring(int(end), n_v + a_idx, s.seam_ke, 0.0, control=0.0)
     for k, (i, j) in enumerate(pairs):
         b.add_spring(int(i), int(j), 0.0 if crossing[k] else s.seam_ke, 0.0, control=0.0)
+    for i, a_idx in zip(waist, waist_anchor, strict=True):
+        b.add_spring(int(i), int(a_idx), s.waist_ke, 0.0, control=0.0)
     shape_cfg = newton.ModelBuilder.ShapeConfig(ke=s.contact_ke, kd=0.0, mu=s.friction)
     b.add_shape_mesh(
         body=-1,
@@ -317,7 +504,7 @@ def simulate(
     )
     b.color(include_bending=True)
     model = b.finalize(device=device)
-    if len(crossing_idx):  # anchors stay where they are: not simulated
+    if model.particle_count > n_v:  # anchors are not simulated
         flags = model.particle_flags.numpy()
         flags[n_v:] &= ~int(newton.ParticleFlags.ACTIVE)
         model.particle_flags.assign(flags)
@@ -325,6 +512,7 @@ def simulate(
     model.soft_contact_kd = 0.0
     model.soft_contact_mu = s.friction
     n_anchor_springs = 2 * len(crossing_idx)
+    n_seam_springs = n_anchor_springs + n_p
     springs = model.spring_count > 0  # a pattern without stitches has none
     rest0 = model.spring_rest_length.numpy().copy() if springs else None
     stiffness = model.spring_stiffness.numpy().copy() if springs else None
@@ -339,7 +527,15 @@ def simulate(
     edges = mesh.edges()
     rest_len = np.linalg.norm(v0[edges[:, 0]] - v0[edges[:, 1]], axis=1) / CM
     rest_len = np.maximum(rest_len, 1e-6)
-    damp_kernel = _kernels()[1]
+    damp_kernel, follow_kernel = _kernels()[1:]
+    if len(waist):
+        follow_args = [
+            wp.array(waist.astype(np.int32), dtype=int, device=model.device),
+            wp.array(waist_anchor.astype(np.int32), dtype=int, device=model.device),
+            # all at the waistline's top, where the pattern puts the waist (as
+            # GarmentCode holds it at the body's waist level)
+            wp.array(np.full(len(waist), v0[waist, 1].max(), np.float32), device=model.device),
+        ]
     damping = float(np.exp(-s.air_damping * s.dt))
     closing = s.close_steps + s.hold_steps
     total = closing + s.settle_max_steps
@@ -351,12 +547,13 @@ def simulate(
         if springs and step <= s.close_steps and (step % 5 == 0 or step == s.close_steps):
             model.spring_rest_length.assign((rest0 * (1 - step / s.close_steps)).astype(np.float32))
         if springs and step == closing:  # anchored pairs to direct springs; seams stiffened
-            k = stiffness.copy()
-            k[:n_anchor_springs] = 0.0
-            k[n_anchor_springs:] = s.seam_hold_ke
-            model.spring_stiffness.assign(k.astype(np.float32))
+            stiffness[:n_anchor_springs] = 0.0
+            stiffness[n_anchor_springs:n_seam_springs] = s.seam_hold_ke
+            model.spring_stiffness.assign(stiffness.astype(np.float32))
         if step == closing + 1:
             model.gravity.assign(gravity)
+        if len(waist):
+            wp.launch(follow_kernel, dim=len(waist), inputs=[state_0.particle_q, *follow_args])
         pipeline.collide(state_0, contacts)
         state_0.clear_forces()
         solver.step(state_0, state_1, control, contacts, s.dt)
@@ -388,19 +585,36 @@ def simulate(
             break
 
     q = state_0.particle_q.numpy()[:n_v].astype(float)
+    hip_girth = 0.0  # a waistline held at the waist must not be looser than the hips
+    if len(waist):
+        hip_girth = _girth_below(body_vertices_cm, body_faces, float(v0[waist, 1].max() / CM))
     elapsed = time.perf_counter() - t_start
     return DrapeResult(
         mesh=mesh,
         positions=q / CM,
         report=_report(
-            mesh, q, body, edges, rest_len, s, stable, settled, stopped, step, elapsed, speed_p99
+            mesh,
+            q,
+            body,
+            edges,
+            rest_len,
+            s,
+            stable,
+            settled,
+            stopped,
+            step,
+            elapsed,
+            speed_p99,
+            hip_girth,
         ),
         body_vertices=np.asarray(body_vertices_cm, dtype=float),
         body_faces=np.asarray(body_faces, dtype=np.int64),
     )
 
 
-def _report(mesh, q_m, body, edges, rest_len, s, stable, settled, stopped, steps, elapsed, speed):
+def _report(
+    mesh, q_m, body, edges, rest_len, s, stable, settled, stopped, steps, elapsed, speed, hip_girth
+):
     finite = np.isfinite(q_m).all()
     stable = stable and finite
     q_cm = q_m / CM if finite else np.nan_to_num(q_m / CM)
@@ -416,6 +630,9 @@ def _report(mesh, q_m, body, edges, rest_len, s, stable, settled, stopped, steps
     stretch = _stretch(edges, rest_len, q_cm)
     drop = float(np.median(mesh.vertices[:, 1]) - np.median(q_cm[:, 1])) if finite else np.inf
     on_body = bool(drop <= s.max_drop)
+    loose = None  # (waistline, hips) where a held waistline is looser than the hips
+    if hip_girth and mesh.waist_length > hip_girth + 2 * np.pi * s.particle_radius:
+        loose, on_body = (mesh.waist_length, hip_girth), False
     worst = []
     if len(gaps):
         per = {}
@@ -438,7 +655,12 @@ def _report(mesh, q_m, body, edges, rest_len, s, stable, settled, stopped, steps
         reasons.append(
             f"{inside * 100:.2f}% of the garment is inside the body > {s.max_inside * 100:g}%"
         )
-    if not on_body:
+    if loose is not None:
+        reasons.append(
+            f"the waistline ({loose[0]:.0f} cm) is looser than the body below it"
+            f" ({loose[1]:.0f} cm at its widest): held at the waist here, it would slide off"
+        )
+    elif not on_body:
         reasons.append(
             f"the garment slid off the body (it dropped {drop:.0f} cm > {s.max_drop:g} cm)"
         )

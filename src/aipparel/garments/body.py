@@ -170,12 +170,16 @@ class BodyMesh:
     """A triangle mesh of a body in the patterns' frame: cm, y up, front toward +z.
 
     ``vertices``: float32 (V, 3); ``faces``: int32 (F, 3) vertex indices. Both are
-    read-only arrays shared by every caller of :func:`body_mesh`.
+    read-only arrays shared by every caller of :func:`body_mesh`. ``parts`` (V,)
+    uint8, where the body is segmented: each vertex's index into ``part_names``
+    (``body``, ``left_arm``, ...), 255 for none.
     """
 
     name: str
     vertices: np.ndarray
     faces: np.ndarray
+    parts: np.ndarray | None = None
+    part_names: tuple[str, ...] = ()
 
 
 def mesh_names() -> tuple[str, ...]:
@@ -205,4 +209,13 @@ def _load_mesh(name: str) -> BodyMesh:
         raise BodyError(f"{path}: face index out of range")
     vertices.flags.writeable = False
     faces.flags.writeable = False
-    return BodyMesh(name, vertices, faces)
+    parts, part_names = None, ()
+    seg = MESH_DIR / f"{name}_parts.npz"
+    if seg.is_file():
+        with np.load(seg) as data:
+            parts = np.ascontiguousarray(data["part"], dtype=np.uint8)
+            part_names = tuple(str(x) for x in data["names"])
+        if parts.shape != (len(vertices),):
+            raise BodyError(f"{seg}: expected one part per vertex ({len(vertices)})")
+        parts.flags.writeable = False
+    return BodyMesh(name, vertices, faces, parts, part_names)
