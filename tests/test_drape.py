@@ -293,3 +293,177 @@ def test_a_pattern_without_stitches_falls_and_is_reported(skirt):
     assert rep.seam_pairs == 0 and rep.seam_gap_max == 0.0
     assert not rep.sound and not rep.on_body
     assert any("slid off" in r for r in rep.reasons)
+
+
+# --- seams that cross the body, waistlines, the body's parts --------------------
+
+
+def test_body_parts_are_packaged_with_the_mean_body():
+    from aipparel.garments.body import body_mesh
+
+    body = body_mesh("mean_all")
+    assert body.parts.shape == (len(body.vertices),)
+    assert body.part_names[:5] == ("body", "left_arm", "left_leg", "right_arm", "right_leg")
+    x = body.vertices[:, 0]
+    names = body.part_names
+    # GarmentCode's left is the body's left: +x in the patterns' frame
+    assert x[body.parts == names.index("left_arm")].mean() > 40
+    assert x[body.parts == names.index("right_arm")].mean() < -40
+    assert (body.parts == 255).sum() < 0.001 * len(body.parts)
+    # the hands hang at the hips, the arms' vertices reach the torso's height
+    y = body.vertices[:, 1]
+    arm = body.parts == names.index("left_arm")
+    assert y[arm].max() > 130 and y[arm].min() < 95
+
+
+def test_the_hip_girth_under_the_waist_is_the_hips_measurement():
+    from aipparel.drape.simulate import _girth_below
+    from aipparel.garments.body import MEAN_ALL, body_mesh, derived
+
+    body = body_mesh("mean_all")
+    waist = derived(MEAN_ALL)["_waist_level"]
+    # the convex girth is the tape measure's: within 2% of GarmentCode's hips
+    assert _girth_below(body.vertices, body.faces, waist) == pytest.approx(
+        MEAN_ALL["hips"], rel=0.02
+    )
+    # just under the bust, the widest girth below is still the hips, never less
+    assert _girth_below(body.vertices, body.faces, waist + 10) >= MEAN_ALL["hips"] * 0.98
+
+
+def _two_cylinders():
+    """A torso (radius 15 cm round the y axis) and an arm (radius 4 cm at x = -24),
+    as one closed mesh in metres, with the vertices' parts."""
+    import trimesh
+
+    torso = trimesh.creation.cylinder(radius=0.15, height=1.0, sections=48)
+    arm = trimesh.creation.cylinder(radius=0.04, height=1.0, sections=32)
+    rot = trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0])  # along y
+    torso.apply_transform(rot)
+    arm.apply_transform(rot)
+    arm.apply_translation([-0.24, 0.0, 0.0])
+    vertices = np.vstack([torso.vertices, arm.vertices])
+    faces = np.vstack([torso.faces, arm.faces + len(torso.vertices)])
+    parts = np.r_[np.zeros(len(torso.vertices)), np.ones(len(arm.vertices))].astype(np.uint8)
+    return vertices, faces, parts, ("body", "left_arm")
+
+
+def _seam_mesh(a, b, label):
+    """A GarmentMesh holding only the vertices of seam pairs (``a[k]``, ``b[k]``),
+    each end on its own panel of ``label``."""
+    from aipparel.drape.mesh import GarmentMesh
+
+    n = len(a)
+    return GarmentMesh(
+        vertices=np.vstack([a, b]) / 0.01,
+        rest=np.zeros((2 * n, 2)),
+        faces=np.zeros((0, 3), dtype=np.int64),
+        panels=("front", "back"),
+        panel_of_vertex=np.r_[np.zeros(n), np.ones(n)].astype(np.int64),
+        panel_of_face=np.zeros(0, dtype=np.int64),
+        pairs=np.stack([np.arange(n), n + np.arange(n)], axis=1),
+        stitch_of_pair=np.zeros(n, dtype=np.int64),
+        resolution=3.0,
+        labels=(label, label),
+    )
+
+
+def test_a_torso_seam_across_an_arm_closes_between_arm_and_torso():
+    from aipparel.drape.simulate import (
+        BodyQuery,
+        _anchor_points,
+        _crossing,
+        _own_part_distance,
+    )
+
+    vertices, faces, parts, names = _two_cylinders()
+    body = BodyQuery(vertices, faces)
+    # a side seam whose front and back ends stand 20 cm before and behind the
+    # arm: its straight path runs through the arm (its midpoint too)
+    ys = np.linspace(-0.1, 0.1, 5)
+    a = np.stack([np.full(5, -0.24), ys, np.full(5, 0.20)], axis=1)
+    b = a * [1, 1, -1]
+    assert _crossing(body, a, b, 0.015).all()
+    fallback = np.zeros_like(a)
+    for label, inward in (("body", True), ("arm", None)):
+        mesh = _seam_mesh(a, b, label)
+        own = _own_part_distance(mesh, mesh.pairs, vertices, faces, parts, names)
+        anchors = _anchor_points(body, a, b, mesh.stitch_of_pair, 0.015, fallback, own_distance=own)
+        _, signed, _ = body.query(anchors)
+        assert (signed >= 0.015 - 1e-4).all()  # outside, by the offset
+        assert np.allclose(anchors[:, 1], ys, atol=0.011)  # in each pair's bisecting plane
+        if inward:
+            # torso cloth: between the arm (x = -24 +- 4) and the torso (x = -15)
+            assert ((anchors[:, 0] > -0.20) & (anchors[:, 0] < -0.15)).all(), anchors
+        else:
+            # sleeve cloth: round the arm itself, hugging it
+            assert (np.abs(anchors[:, 0] + 0.24) < 0.06).all(), anchors
+
+
+def test_a_seam_goes_round_a_limb_on_one_side():
+    from aipparel.drape.simulate import BodyQuery, _anchor_points
+
+    vertices, faces, _, _ = _two_cylinders()
+    body = BodyQuery(vertices, faces)
+    # chords through the arm, alternately 2 mm in front of and behind its axis
+    # along x: on its own, each pair's nearest way out flips from side to side
+    n = 9
+    ys = np.linspace(-0.2, 0.2, n)
+    dx = np.where(np.arange(n) % 2, 0.002, -0.002)
+    a = np.stack([-0.24 + dx, ys, np.full(n, 0.2)], axis=1)
+    b = a * [1, 1, -1]
+    alone = _anchor_points(body, a, b, np.arange(n), 0.015, np.zeros_like(a))
+    seam = _anchor_points(body, a, b, np.zeros(n, dtype=np.int64), 0.015, np.zeros_like(a))
+    side_alone = np.sign(alone[:, 0] + 0.24)
+    side_seam = np.sign(seam[:, 0] + 0.24)
+    assert len(set(side_alone)) == 2  # each pair by itself: both sides
+    assert len(set(side_seam)) == 1  # one seam: one side
+
+
+def test_free_waistlines_are_held_and_sewn_ones_are_not(skirt, reference_dir):
+    from aipparel.pattern.geometry import edge_length
+
+    m = mesh_garment(skirt, 3.0)
+    tops = [
+        (name, i)
+        for name, p in skirt.panels.items()
+        for i, e in enumerate(p.edges)
+        if e.label == "lower_interface"
+    ]
+    assert len(tops) >= 2  # front and back, a pleated top in pieces
+    length = sum(
+        edge_length(
+            skirt.panels[n].vertices[skirt.panels[n].edges[i].start],
+            skirt.panels[n].vertices[skirt.panels[n].edges[i].end],
+            skirt.panels[n].edges[i].curvature,
+        )
+        for n, i in tops
+    )
+    assert m.waist_length == pytest.approx(length, rel=1e-3)
+    assert len(m.waistline) > 10
+    # every held vertex lies on a top edge: at the panel's highest points
+    assert m.vertices[m.waistline, 1].min() > np.percentile(m.vertices[:, 1], 80)
+    # a dress hangs from its shoulders: its skirt's top is sewn to the bodice
+    dress = load_pattern(
+        reference_dir / "garmentcode" / "examples" / "dress_pencil_specification.json"
+    )
+    assert len(mesh_garment(dress, 3.0).waistline) == 0
+    # panels sewn to nothing are not held up either
+    assert len(mesh_garment(replace(skirt, stitches=()), 3.0).waistline) == 0
+
+
+def test_a_waistline_looser_than_the_hips_is_reported(skirt):
+    from aipparel.drape import DrapeSettings, drape
+    from aipparel.pattern.spec import Panel
+
+    wide = {
+        name: replace(p, vertices=tuple((1.4 * x, y) for x, y in p.vertices))
+        for name, p in skirt.panels.items()
+    }
+    assert all(isinstance(p, Panel) for p in wide.values())
+    pattern = replace(skirt, panels=wide)
+    assert (
+        mesh_garment(pattern, COARSE).waist_length > 1.3 * mesh_garment(skirt, COARSE).waist_length
+    )
+    rep = drape(pattern, settings=DrapeSettings(resolution=COARSE), device="cpu").report
+    assert not rep.sound and not rep.on_body
+    assert any("looser than the body below it" in r for r in rep.reasons), rep.reasons

@@ -55,8 +55,8 @@ class GarmentMesh:
     ``stitch_of_pair`` (P,) the stitch each belongs to. ``labels``: each panel's
     label in the pattern (GarmentCode's ``body``, ``arm``, ``leg``), or None.
     ``waistline``: the vertices of free (unstitched) edges labelled
-    ``lower_interface``, the top of a skirt, trousers or waistband that nothing above
-    holds, which the simulation holds at the waist's height as GarmentCode's
+    ``lower_interface`` of panels sewn to others, the top of a skirt, trousers or
+    waistband that nothing above holds, which the simulation holds at the waist's height as GarmentCode's
     simulator does; ``waist_length`` (cm) their edges' length in all.
     """
 
@@ -171,6 +171,7 @@ def mesh_garment(pattern: Pattern, resolution: float = 3.0) -> GarmentMesh:
     verts, rest, faces, pv, pf, ids, waist = [], [], [], [], [], {}, set()
     waist_length = 0.0
     sewn = {(side.panel, side.edge) for st in pattern.stitches for side in (st.a, st.b)}
+    joined = {panel for panel, _ in sewn}  # a panel sewn to nothing is not held up
     offset = 0
     for k, name in enumerate(names):
         panel = pattern.panels[name]
@@ -185,7 +186,7 @@ def mesh_garment(pattern: Pattern, resolution: float = 3.0) -> GarmentMesh:
         pf.append(np.full(len(tri), k))
         ids[name] = [[offset + i for i in e] for e in edge_ids]
         for i, (e, ids_e) in enumerate(zip(panel.edges, ids[name], strict=True)):
-            if e.label == "lower_interface" and (name, i) not in sewn:
+            if e.label == "lower_interface" and (name, i) not in sewn and name in joined:
                 waist.update(ids_e)
                 waist_length += _polyline_length(edge_polyline(panel, i, CURVE_TOLERANCE))
         offset += len(points)

@@ -346,22 +346,21 @@ PARTS_OF_LABEL = {
 }
 
 
-def _own_part_distance(mesh: GarmentMesh, pairs, body_m, body_parts, part_names):
+def _own_part_distance(mesh: GarmentMesh, pairs, body_m, body_faces, body_parts, part_names):
     """For the seam ``pairs``: a function from (n, K, 3) points (m) to their distance
-    from the nearest body vertex of the parts the pair's two panels belong on (the
-    nearer of the two); 0 where a panel has no label the body knows. None without a
-    segmented body or panel labels."""
+    from the body surface of the parts the pair's two panels belong on (the nearer of
+    the two); 0 where a panel has no label the body knows. None without a segmented
+    body or panel labels."""
     if body_parts is None or not any(mesh.labels):
         return None
-    from scipy.spatial import cKDTree
-
-    trees = {}
+    faces = np.asarray(body_faces, dtype=np.int64)
+    parts = {}
     for label, names in PARTS_OF_LABEL.items():
         codes = [part_names.index(n) for n in names if n in part_names]
-        chosen = np.isin(body_parts, codes)
-        if chosen.any():
-            trees[label] = cKDTree(np.asarray(body_m, dtype=float)[chosen])
-    if not trees:
+        on = np.isin(np.asarray(body_parts), codes)[faces].all(axis=1)  # faces of those parts
+        if on.any():
+            parts[label] = BodyQuery(body_m, faces[on])  # open: only its distances are used
+    if not parts:
         return None
     panel_label = [mesh.labels[k] for k in mesh.panel_of_vertex]
     ends = [[panel_label[i] for i in pair] for pair in pairs]
@@ -369,10 +368,11 @@ def _own_part_distance(mesh: GarmentMesh, pairs, body_m, body_parts, part_names)
     def distance(points: np.ndarray) -> np.ndarray:
         n, k = points.shape[:2]
         out = np.full((n, k), np.inf)
-        for label, tree in trees.items():
+        for label, part in parts.items():
             rows = [r for r in range(n) if label in ends[r]]
             if rows:
-                d, _ = tree.query(points[rows].reshape(-1, 3))
+                nearest, _, _ = part.query(points[rows].reshape(-1, 3))
+                d = np.linalg.norm(nearest - points[rows].reshape(-1, 3), axis=1)
                 out[rows] = np.minimum(out[rows], d.reshape(len(rows), k))
         return np.where(np.isfinite(out), out, 0.0)
 
@@ -456,7 +456,7 @@ def simulate(
                 offset,
                 fallback,
                 own_distance=_own_part_distance(
-                    mesh, pairs[crossing], body_m, body_parts, part_names
+                    mesh, pairs[crossing], body_m, body_faces, body_parts, part_names
                 ),
             )
     else:
