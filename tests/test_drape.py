@@ -467,3 +467,45 @@ def test_a_waistline_looser_than_the_hips_is_reported(skirt):
     rep = drape(pattern, settings=DrapeSettings(resolution=COARSE), device="cpu").report
     assert not rep.sound and not rep.on_body
     assert any("looser than the body below it" in r for r in rep.reasons), rep.reasons
+
+
+def test_the_two_seams_of_a_sleeve_go_round_the_arm_on_opposite_sides():
+    from aipparel.drape.mesh import GarmentMesh
+    from aipparel.drape.simulate import BodyQuery, _anchor_points, _tube_sides
+
+    vertices, faces, _, _ = _two_cylinders()
+    body = BodyQuery(vertices, faces)
+    # a sleeve round the arm (x = -24 cm, along y): its top seam 1 cm over the
+    # arm's axis, its underarm seam 1 cm under it (here: +-x), both through the arm
+    n = 5
+    ys = np.linspace(-0.1, 0.1, n)
+    seams = []
+    for side in (+1, -1):
+        a = np.stack([np.full(n, -0.24 + 0.01 * side), ys, np.full(n, 0.2)], axis=1)
+        seams.append((a, a * [1, 1, -1]))
+    front = np.vstack([s[0] for s in seams])
+    back = np.vstack([s[1] for s in seams])
+    m = len(front)
+    mesh = GarmentMesh(
+        vertices=np.vstack([front, back]) / 0.01,
+        rest=np.zeros((2 * m, 2)),
+        faces=np.zeros((0, 3), dtype=np.int64),
+        panels=("sleeve_f", "sleeve_b"),
+        panel_of_vertex=np.r_[np.zeros(m), np.ones(m)].astype(np.int64),
+        panel_of_face=np.zeros(0, dtype=np.int64),
+        pairs=np.stack([np.arange(m), m + np.arange(m)], axis=1),
+        stitch_of_pair=np.r_[np.zeros(n), np.ones(n)].astype(np.int64),
+        resolution=3.0,
+        labels=("arm", "arm"),
+    )
+    crossing = np.ones(m, dtype=bool)
+    prefer = _tube_sides(mesh, crossing, mesh.vertices * 0.01)
+    assert np.allclose(prefer[:n], [1, 0, 0]) and np.allclose(prefer[n:], [-1, 0, 0])
+    anchors = _anchor_points(
+        body, front, back, mesh.stitch_of_pair, 0.015, np.zeros_like(front), prefer=prefer
+    )
+    assert (anchors[:n, 0] > -0.24 + 0.04).all()  # the top seam over the arm
+    assert (anchors[n:, 0] < -0.24 - 0.04).all()  # the underarm seam under it
+    # torso panels are not tubes round a limb: no preference
+    torso = replace(mesh, labels=("body", "body"))
+    assert not _tube_sides(torso, crossing, torso.vertices * 0.01).any()

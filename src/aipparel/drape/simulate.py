@@ -59,6 +59,7 @@ class DrapeSettings:
     resolution: float = 3.0  # cm, mesh edge length
     max_vertices: int = 3000  # a finer mesh is coarsened to about this many (0: never)
     dt: float = 1.0 / 300.0  # s per step
+    settle_dt: float = 0.0  # s per step under gravity (0: dt)
     iterations: int = 10  # VBD iterations per step (5 halves the time; seams close less)
     close_steps: int = 150
     hold_steps: int = 80
@@ -245,6 +246,8 @@ def _anchor_points(
     turn_cost: float = 0.01,
     directions: int = 16,
     own_distance: Callable[[np.ndarray], np.ndarray] | None = None,
+    prefer: np.ndarray | None = None,
+    prefer_cost: float = 0.05,
 ):
     """Anchors (m) for pairs whose seam crosses the body: for the pair of ends ``a``,
     ``b``, a point ``offset`` outside the body in the plane that bisects them, from
@@ -258,8 +261,10 @@ def _anchor_points(
     ``own_distance`` maps (n, K, 3) points to their distance (m) from the body parts
     the pair's panels belong on; it is added to each way's length, so a torso seam
     that crosses an arm goes between the arm and the torso, not round the arm's
-    outside. A pair with no way out within ``reach`` takes ``fallback`` (the nearest
-    surface point, pushed out along its normal)."""
+    outside. ``prefer`` (n, 3): a side each pair would rather take (zero for none);
+    a way costs up to ``prefer_cost`` m more the further it turns from it. A pair
+    with no way out within ``reach`` takes ``fallback`` (the nearest surface point,
+    pushed out along its normal)."""
     n, k_dirs = len(a), directions
     mid, chord = 0.5 * (a + b), b - a
     length = np.linalg.norm(chord, axis=1)
@@ -314,6 +319,8 @@ def _anchor_points(
     if own_distance is not None:
         ways = mid[:, None, :] + dirs * ts[np.minimum(t_pick, big - 1)][:, :, None]
         cost = cost + own_distance(ways)
+    if prefer is not None:
+        cost = cost + prefer_cost * 0.5 * (1.0 - np.einsum("nkj,nj->nk", dirs, prefer))
     choice = np.zeros(n, dtype=np.int64)
     ring = np.arange(k_dirs)
     turn = np.abs(ring[:, None] - ring[None, :])
@@ -377,6 +384,42 @@ def _own_part_distance(mesh: GarmentMesh, pairs, body_m, body_faces, body_parts,
         return np.where(np.isfinite(out), out, 0.0)
 
     return distance
+
+
+def _tube_sides(mesh: GarmentMesh, crossing: np.ndarray, v0: np.ndarray) -> np.ndarray:
+    """For the crossing pairs of a sleeve or a trouser leg (two panels labelled
+    ``arm`` or ``leg`` sewn by two or more seams into a tube round a limb): the side
+    each seam belongs on, away from the nearest of the tube's other seams (the top
+    seam over the arm, the underarm seam under it), perpendicular to the pair's
+    chord; zero for other pairs."""
+    pairs = mesh.pairs
+    out = np.zeros((len(pairs), 3))
+    if not mesh.labels:
+        return out
+    panel = mesh.panel_of_vertex
+    key = [tuple(sorted((int(panel[i]), int(panel[j])))) for i, j in pairs]
+    seams: dict[tuple, set] = {}
+    for k, st in enumerate(mesh.stitch_of_pair):
+        seams.setdefault(key[k], set()).add(int(st))
+    mids = 0.5 * (v0[pairs[:, 0]] + v0[pairs[:, 1]])
+    for k in np.flatnonzero(crossing):
+        pa, pb = key[k]
+        if pa == pb or {mesh.labels[pa], mesh.labels[pb]} - {"arm", "leg"}:
+            continue
+        others = [st for st in seams[key[k]] if st != mesh.stitch_of_pair[k]]
+        if not others:
+            continue
+        rows = np.flatnonzero(np.isin(mesh.stitch_of_pair, others))
+        rows = rows[[key[r] == key[k] for r in rows]]
+        nearest = mids[rows][np.argmin(np.linalg.norm(mids[rows] - mids[k], axis=1))]
+        away = mids[k] - nearest  # from the nearest point of the tube's other seams
+        chord = v0[pairs[k, 1]] - v0[pairs[k, 0]]
+        c = chord / max(np.linalg.norm(chord), 1e-12)
+        away -= (away @ c) * c
+        norm = np.linalg.norm(away)
+        if norm > 1e-6:
+            out[k] = away / norm
+    return out
 
 
 def _girth_below(body_vertices_cm, body_faces, top: float, depth: float = 40.0) -> float:
@@ -458,6 +501,7 @@ def simulate(
                 own_distance=_own_part_distance(
                     mesh, pairs[crossing], body_m, body_faces, body_parts, part_names
                 ),
+                prefer=_tube_sides(mesh, crossing, v0)[crossing],
             )
     else:
         crossing = np.zeros(0, dtype=bool)
@@ -536,7 +580,7 @@ def simulate(
             # GarmentCode holds it at the body's waist level)
             wp.array(np.full(len(waist), v0[waist, 1].max(), np.float32), device=model.device),
         ]
-    damping = float(np.exp(-s.air_damping * s.dt))
+    settle_dt = s.settle_dt or s.dt
     closing = s.close_steps + s.hold_steps
     total = closing + s.settle_max_steps
     stopped, stable, settled = "steps", True, False
@@ -556,9 +600,11 @@ def simulate(
             wp.launch(follow_kernel, dim=len(waist), inputs=[state_0.particle_q, *follow_args])
         pipeline.collide(state_0, contacts)
         state_0.clear_forces()
-        solver.step(state_0, state_1, control, contacts, s.dt)
+        dt = s.dt if step <= closing else settle_dt
+        solver.step(state_0, state_1, control, contacts, dt)
         state_0, state_1 = state_1, state_0
-        if damping < 1.0:
+        if s.air_damping > 0:
+            damping = float(np.exp(-s.air_damping * dt))
             wp.launch(damp_kernel, dim=model.particle_count, inputs=[state_0.particle_qd, damping])
         if step % 10 == 0 or step == total:
             q = state_0.particle_q.numpy()[:n_v].astype(float)
@@ -570,7 +616,7 @@ def simulate(
                 stable, stopped = False, "unstable"
                 break
             speed_p99 = float(
-                np.percentile(np.linalg.norm(q - q_prev, axis=1) / (10 * s.dt) / CM, 99)
+                np.percentile(np.linalg.norm(q - q_prev, axis=1) / (10 * dt) / CM, 99)
             )
             if step > closing + s.settle_min_steps:
                 if speed_p99 < s.rest_speed:
@@ -648,8 +694,17 @@ def _report(
     gap_max = float(gaps.max()) if len(gaps) else 0.0
     if gap_max > s.max_seam_gap:
         st = worst[0]["stitch"] if worst else -1
+        why = ""
+        if finite:  # both ends of the widest gap on the body: the cloth there is too small
+            ends = q_m[pairs[int(np.argmax(gaps))]]
+            _, touch, _ = body.query(ends)
+            if (touch < (s.particle_radius + s.contact_gap) * CM).all():
+                why = (
+                    ": both sides of it rest on the body, which is in the way"
+                    " (too tight a fit there, or the cloth caught on it)"
+                )
         reasons.append(
-            f"seams open: largest gap {gap_max:.2f} cm (stitch {st}) > {s.max_seam_gap:g} cm"
+            f"seams open: largest gap {gap_max:.2f} cm (stitch {st}) > {s.max_seam_gap:g} cm{why}"
         )
     if inside > s.max_inside:
         reasons.append(
