@@ -59,7 +59,7 @@ class DrapeSettings:
     resolution: float = 3.0  # cm, mesh edge length
     max_vertices: int = 3000  # a finer mesh is coarsened to about this many (0: never)
     dt: float = 1.0 / 300.0  # s per step
-    settle_dt: float = 0.0  # s per step under gravity (0: dt)
+    settle_dt: float = 0.0  # s per step under gravity (0: dt; 2 dt cut 600 steps to 415)
     iterations: int = 10  # VBD iterations per step (5 halves the time; seams close less)
     close_steps: int = 150
     hold_steps: int = 80
@@ -94,6 +94,8 @@ class DrapeSettings:
         for name in ("iterations", "close_steps", "settle_max_steps"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be at least 1, got {getattr(self, name)}")
+        if not self.settle_dt >= 0:
+            raise ValueError(f"settle_dt must be 0 (dt) or positive, got {self.settle_dt}")
         if not self.time_limit > 0:
             raise ValueError(f"time_limit must be positive, got {self.time_limit}")
 
