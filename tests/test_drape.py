@@ -347,9 +347,10 @@ def _two_cylinders():
     return vertices, faces, parts, ("body", "left_arm")
 
 
-def _seam_mesh(a, b, label):
+def _seam_mesh(a, b, label, stitch=None):
     """A GarmentMesh holding only the vertices of seam pairs (``a[k]``, ``b[k]``),
-    each end on its own panel of ``label``."""
+    each end on its own panel of ``label``; the pairs of one stitch unless
+    ``stitch`` gives each pair's."""
     from aipparel.drape.mesh import GarmentMesh
 
     n = len(a)
@@ -361,7 +362,7 @@ def _seam_mesh(a, b, label):
         panel_of_vertex=np.r_[np.zeros(n), np.ones(n)].astype(np.int64),
         panel_of_face=np.zeros(0, dtype=np.int64),
         pairs=np.stack([np.arange(n), n + np.arange(n)], axis=1),
-        stitch_of_pair=np.zeros(n, dtype=np.int64),
+        stitch_of_pair=np.zeros(n, dtype=np.int64) if stitch is None else np.asarray(stitch),
         resolution=3.0,
         labels=(label, label),
     )
@@ -470,7 +471,6 @@ def test_a_waistline_looser_than_the_hips_is_reported(skirt):
 
 
 def test_the_two_seams_of_a_sleeve_go_round_the_arm_on_opposite_sides():
-    from aipparel.drape.mesh import GarmentMesh
     from aipparel.drape.simulate import BodyQuery, _anchor_points, _tube_sides
 
     vertices, faces, _, _ = _two_cylinders()
@@ -486,18 +486,7 @@ def test_the_two_seams_of_a_sleeve_go_round_the_arm_on_opposite_sides():
     front = np.vstack([s[0] for s in seams])
     back = np.vstack([s[1] for s in seams])
     m = len(front)
-    mesh = GarmentMesh(
-        vertices=np.vstack([front, back]) / 0.01,
-        rest=np.zeros((2 * m, 2)),
-        faces=np.zeros((0, 3), dtype=np.int64),
-        panels=("sleeve_f", "sleeve_b"),
-        panel_of_vertex=np.r_[np.zeros(m), np.ones(m)].astype(np.int64),
-        panel_of_face=np.zeros(0, dtype=np.int64),
-        pairs=np.stack([np.arange(m), m + np.arange(m)], axis=1),
-        stitch_of_pair=np.r_[np.zeros(n), np.ones(n)].astype(np.int64),
-        resolution=3.0,
-        labels=("arm", "arm"),
-    )
+    mesh = _seam_mesh(front, back, "arm", stitch=np.r_[np.zeros(n), np.ones(n)].astype(np.int64))
     crossing = np.ones(m, dtype=bool)
     prefer = _tube_sides(mesh, crossing, mesh.vertices * 0.01)
     assert np.allclose(prefer[:n], [1, 0, 0]) and np.allclose(prefer[n:], [-1, 0, 0])
