@@ -55,9 +55,10 @@ class GarmentMesh:
     ``stitch_of_pair`` (P,) the stitch each belongs to. ``labels``: each panel's
     label in the pattern (GarmentCode's ``body``, ``arm``, ``leg``), or None.
     ``waistline``: the vertices of free (unstitched) edges labelled
-    ``lower_interface`` of panels sewn to others, the top of a skirt, trousers or
-    waistband that nothing above holds, which the simulation holds at the waist's height as GarmentCode's
-    simulator does; ``waist_length`` (cm) their edges' length in all.
+    ``lower_interface`` of panels sewn to others: the top of a skirt, trousers or
+    waistband that nothing above holds, which the simulation holds at the waist's
+    height as GarmentCode's simulator does. ``waist_length`` (cm): those edges'
+    length in all.
     """
 
     vertices: np.ndarray
