@@ -1078,10 +1078,16 @@ def train_planner_command(
     batch_size: int = typer.Option(256, "--batch-size"),
     lr: float = typer.Option(2e-3, "--lr", help="peak learning rate (cosine decay)"),
     seed: int = typer.Option(0, "--seed"),
+    stitches_only: bool = typer.Option(
+        False,
+        "--stitches-only",
+        help="only count the stitch table (which edges a plan sews together) from "
+        "the training garments; the planner is left as it is",
+    ),
 ) -> None:
     """Train MODEL's garment planner (which panels, how many edges each) on the
-    frozen features cached beside the data, and save it into MODEL with
-    planner_report.json."""
+    frozen features cached beside the data, count its stitch table (which edges
+    each plan sews together), and save both into MODEL with planner_report.json."""
     from aipparel.model.model import CONFIG_NAME
 
     if not (model / CONFIG_NAME).is_file():
@@ -1091,8 +1097,24 @@ def train_planner_command(
             _fail(f"--data: {folder} is not a built dataset (no data/ folder)")
     if epochs < 1 or batch_size < 1 or lr <= 0:
         _fail("--epochs and --batch-size must be >= 1 and --lr > 0")
-    from aipparel.train.planner import REPORT, train_planner
+    from aipparel.train.planner import REPORT, count_stitches, train_planner
 
+    if stitches_only:
+        scores = count_stitches(model, data, log=lambda m: typer.echo(m, err=True))
+        report_path = model / REPORT
+        try:
+            report = json.loads(report_path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            report = {}
+        report["stitch_table"] = scores
+        tmp = report_path.with_name(REPORT + ".tmp")
+        tmp.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+        os.replace(tmp, report_path)
+        typer.echo(
+            f"stitch table saved in {model}: {scores['stitches']}% of the validation "
+            f"split's stitches reproduced from their true plans; report {report_path}"
+        )
+        return
     _quiet_transformers()
     report = train_planner(
         model,

@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from aipparel.tokenizer import vocab as V
-from aipparel.tokenizer.grammar import EDGED, MOVED, NAME, PANELS, PATTERN, PatternGrammar
+from aipparel.tokenizer.grammar import EDGED, MOVED, NAME, PANELS, PATTERN, TAG, PatternGrammar
 
 
 @dataclass
@@ -103,12 +103,27 @@ def close_pattern(tok, ids: list[int], params: list, eos_id: int | None):
 class PlanFollower:
     """Keeps one sequence to its plan (a list of (panel name, edge count)): the
     planned panels in order, each name spelled as planned, each panel closed by
-    its planned edge, and the pattern ended after the last. Only the stitch tags,
-    the edge kinds and every value are left to the model."""
+    its planned edge, and the pattern ended after the last; with ``stitches``
+    (:meth:`aipparel.model.stitches.StitchTable.stitches`) each edge's stitch tag
+    as planned too. The edge kinds and every value are left to the model."""
 
-    def __init__(self, tok, plan: list[tuple[str, int]]):
+    def __init__(self, tok, plan: list[tuple[str, int]], stitches=None):
         self.tok = tok
         self.plan = [(tok.name_ids(n), max(3, int(e))) for n, e in plan]
+        #: edge (panel index, edge index) -> the edge it is sewn to, where the
+        #: stitches are planned too (:mod:`aipparel.model.stitches`); None: the
+        #: model's own tags
+        self.partner: dict[tuple[int, int], tuple[int, int]] | None = None
+        if stitches is not None:
+            self.partner = {}
+            for a, b in stitches:
+                self.partner[tuple(a)] = tuple(b)
+                self.partner[tuple(b)] = tuple(a)
+        self.tag_of: dict[tuple[int, int], int] = {}  # tags written, waiting for their partner
+        self.used_tags: set[int] = set()
+        self.tag_order = [tok.id(V.STITCH_TAGS[k]) for k in tok.permutation()]
+        self.null_tag = tok.id(V.STITCH_NULL)
+        self._tag_set = set(self.tag_order) | {self.null_tag}
         self.k = 0  # the panel being written (or next)
         self.pos = -1  # tokens of its name written (-1: not in a name)
         self.edges = 0
@@ -134,6 +149,8 @@ class PlanFollower:
         elif state in (MOVED, EDGED) and not self.finished:
             planned = self.plan[self.k][1]
             want = self.close_ids if self.edges >= planned - 1 else self.open_ids
+        elif state == TAG and self.partner is not None and not self.finished:
+            want = [self._planned_tag()]
         if want is None:
             return allowed
         out = np.zeros_like(allowed)
@@ -141,7 +158,23 @@ class PlanFollower:
         out[idx] = allowed[idx]
         return out if out.any() else allowed
 
+    def _planned_tag(self) -> int:
+        edge = (self.k, self.edges - 1)
+        if edge in self.tag_of:
+            return self.tag_of[edge]
+        if edge not in self.partner:
+            return self.null_tag
+        return next((t for t in self.tag_order if t not in self.used_tags), self.null_tag)
+
     def advance(self, token: int) -> None:
+        if token in self._tag_set:
+            if token != self.null_tag:
+                self.used_tags.add(token)
+                edge = (self.k, self.edges - 1)
+                other = None if self.partner is None else self.partner.get(edge)
+                if other is not None and edge not in self.tag_of:
+                    self.tag_of[other] = token
+            return
         if token == self.start:
             self.pos, self.edges = 0, 0
         elif token == self.move:
@@ -194,6 +227,8 @@ def generate(
     texts=None,
     stop_on_repeat=True,
     plans="auto",
+    stitch_plans=True,
+    feed_forced=True,
 ):
     """See :meth:`AIpparelModel.generate`. ``stop_on_repeat`` (constrained
     decoding only): when the model finishes the name of a new panel with a name
@@ -206,6 +241,17 @@ def generate(
     count) to write (:class:`PlanFollower`), None for none, or ``"auto"``: the
     model's planner's (:mod:`aipparel.model.planner`) where it has one. A planned
     sequence ends after its last planned panel (``stop_on_repeat`` does not apply).
+
+    ``stitch_plans``: with a plan, write each edge's stitch tag from the model's
+    stitch table (:mod:`aipparel.model.stitches`) where it has one; False leaves
+    the tags to the decoder.
+
+    ``feed_forced`` (constrained decoding with a plan): the tokens the plan and the
+    grammar leave no choice about (a planned name, a planned stitch tag, the
+    panel markers) are fed in the same forward pass as the token before them, so
+    a planned garment takes about half the steps. Greedy, the result is the same
+    as one token a step; sampled, the same distribution (forced tokens draw no
+    random numbers, so a seed's draws differ).
     """
     device = next(model.parameters()).device
     tok = model.tokenizer
@@ -244,7 +290,13 @@ def generate(
         plans = plans_for(model, prompts, encoder_features, text_features, text_mask)
     followers = None
     if grammar is not None and plans is not None:
-        followers = [None if p is None else PlanFollower(tok, p) for p in plans]
+        table = getattr(model, "stitch_table", None) if stitch_plans else None
+        followers = [
+            None
+            if p is None
+            else PlanFollower(tok, p, None if table is None else table.stitches(p))
+            for p in plans
+        ]
     embeds = model.embed(
         ids,
         params,
@@ -264,6 +316,31 @@ def generate(
     new_params: list[list[np.ndarray]] = [[] for _ in range(b)]
     all_embeds = embeds
     move_id, panel_start_id = tok.id(V.MOVE), tok.id(V.PANEL_START)
+    command_ids = {tok.id(c) for c in V.COMMANDS}
+
+    def row_mask(i: int) -> np.ndarray:
+        st = states[i]
+        if max_new_tokens - len(new_ids[i]) <= st.finishing_cost():
+            return st.finishing()
+        if followers is not None and followers[i] is not None:
+            return followers[i].mask(st.state, st.allowed())
+        return st.allowed()
+
+    def forced(i: int) -> int | None:
+        """The token row ``i`` must write next when there is exactly one and it
+        carries no values (a name's token, a planned stitch tag, a panel marker)."""
+        f = None if followers is None else followers[i]
+        if f is None or states[i].state == PANELS and f.finished:
+            return None
+        if len(new_ids[i]) >= max_new_tokens:
+            return None
+        m = row_mask(i)[: logits.shape[-1]]
+        only = np.flatnonzero(m)
+        if len(only) != 1 or int(only[0]) in command_ids or int(only[0]) == eos_id:
+            return None
+        return int(only[0])
+
+    zero = np.zeros(V.N_CHANNELS, dtype=np.float32)
     for _step in range(max_new_tokens):
         if followers is not None:
             for i in range(b):
@@ -295,46 +372,64 @@ def generate(
             if done.all():
                 break
         if states is not None:
-            left = max_new_tokens - _step
-            rows = []
-            for i, s in enumerate(states):
-                if left <= s.finishing_cost():
-                    rows.append(s.finishing())
-                elif followers is not None and followers[i] is not None:
-                    rows.append(followers[i].mask(s.state, s.allowed()))
-                else:
-                    rows.append(s.allowed())
-            mask = torch.from_numpy(np.stack(rows)).to(device)
+            mask = torch.from_numpy(np.stack([row_mask(i) for i in range(b)])).to(device)
             logits = logits.masked_fill(~mask[:, : logits.shape[-1]], float("-inf"))
         nxt = _sample(logits, temperature, top_p, gen).to(device)
         nxt = torch.where(done, torch.full_like(nxt, pad_id), nxt)
         values = _values(model, hidden, nxt)
         chans = _channel_mask(model, nxt)
+        # per row the tokens to feed: the chosen one, then (feed_forced) the tokens
+        # the plan and grammar leave no choice about, all in one forward pass
+        feed: list[list[int]] = []
         for i in range(b):
             if done[i]:
+                feed.append([pad_id])
                 continue
             t = int(nxt[i])
-            new_ids[i].append(t)
-            new_params[i].append(values[i].cpu().numpy())
-            if states is not None:
-                states[i].advance(t)
-            if followers is not None and followers[i] is not None:
-                followers[i].advance(t)
-            if t == eos_id:
-                done[i] = True
+            row = [t]
+            while True:
+                new_ids[i].append(t)
+                new_params[i].append(values[i].cpu().numpy() if len(row) == 1 else zero)
+                if states is not None:
+                    states[i].advance(t)
+                if followers is not None and followers[i] is not None:
+                    followers[i].advance(t)
+                if t == eos_id:
+                    done[i] = True
+                    break
+                t = forced(i) if feed_forced and states is not None else None
+                if t is None:
+                    break
+                row.append(t)
+            feed.append(row)
         if done.all():
             break
-        step_embed = model.embed(nxt[:, None], values[:, None], chans[:, None])
-        attn = torch.cat([attn, attn.new_ones(b, 1)], dim=1)
+        width_k = max(len(r) for r in feed)
+        block = torch.full((b, width_k), pad_id, dtype=torch.long, device=device)
+        block_values = torch.zeros((b, width_k, V.N_CHANNELS), dtype=values.dtype, device=device)
+        block_chans = torch.zeros((b, width_k, V.N_CHANNELS), dtype=torch.bool, device=device)
+        block_attn = attn.new_zeros(b, width_k)
+        for i, r in enumerate(feed):  # each row's tokens end the block (the last is read)
+            at = width_k - len(r)
+            block[i, at:] = torch.as_tensor(r, device=device)
+            block_values[i, at] = values[i]
+            block_chans[i, at] = chans[i]
+            block_attn[i, at:] = 1
+        step_embed = model.embed(block, block_values, block_chans)
+        attn = torch.cat([attn, block_attn], dim=1)
         positions = (attn.cumsum(-1) - 1).clamp(min=0)
         if use_cache:
-            out = model._backbone(step_embed, attn, positions[:, -1:], cache=cache, use_cache=True)
+            out = model._backbone(
+                step_embed, attn, positions[:, -width_k:], cache=cache, use_cache=True
+            )
             cache = out.cache
         else:
             all_embeds = torch.cat([all_embeds, step_embed], dim=1)
             out = model._backbone(all_embeds, attn, positions)
         hidden = out.hidden_states[-1][:, -1]
         logits = out.logits[:, -1].float()
+        if all(len(new_ids[i]) >= max_new_tokens for i in range(b) if not done[i]):
+            break
 
     results = []
     for i in range(b):

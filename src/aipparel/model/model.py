@@ -168,6 +168,7 @@ class AIpparelModel(nn.Module):
             )
         self.text_tower = None
         self.planner = None  # the garment planner (aipparel.model.planner), where one is saved
+        self.stitch_table = None  # its stitch plans (aipparel.model.stitches), where saved
         self.text_projector = None
         self.text_token_id = None
         if self.config.text_encoder is not None:
@@ -420,6 +421,8 @@ class AIpparelModel(nn.Module):
         texts: list[str] | None = None,
         stop_on_repeat: bool = True,
         plans="auto",
+        stitch_plans: bool = True,
+        feed_forced: bool = True,
     ) -> list:
         """Patterns for a batch of prompts (``prompts.Example`` values built by
         ``build_prompt``). Greedy when ``temperature`` is 0, else temperature / top-p
@@ -428,7 +431,11 @@ class AIpparelModel(nn.Module):
         ``stop_on_repeat``: end a pattern when the model starts a panel whose
         name it has already written (constrained decoding). ``plans``: per prompt
         the (panel name, edge count) list to write, or ``"auto"``: this model's
-        planner's where it has one (:mod:`aipparel.model.planner`)."""
+        planner's where it has one (:mod:`aipparel.model.planner`).
+        ``stitch_plans``: with a plan, the stitch tags from this model's stitch
+        table (:mod:`aipparel.model.stitches`) where it has one. ``feed_forced``:
+        tokens the plan leaves no choice about go in with the token before them
+        (same result, about half the steps)."""
         from aipparel.model.generation import generate
 
         return generate(
@@ -444,6 +451,8 @@ class AIpparelModel(nn.Module):
             texts,
             stop_on_repeat,
             plans,
+            stitch_plans,
+            feed_forced,
         )
 
     # ------------------------------------------------------------------ save / load
@@ -473,6 +482,8 @@ class AIpparelModel(nn.Module):
         save_file(self.heads_state(), str(path / HEADS_NAME))
         if getattr(self, "planner", None) is not None:
             self.planner.save(path)
+        if getattr(self, "stitch_table", None) is not None:
+            self.stitch_table.save(path)
         cfg = asdict(self.config)
         cfg["stitch_seed"] = self.tokenizer.stitch_seed
         (path / CONFIG_NAME).write_text(json.dumps(cfg, indent=2) + "\n")
@@ -518,6 +529,9 @@ class AIpparelModel(nn.Module):
         if planner is not None:
             planner.requires_grad_(False)
             model.planner = planner
+        from aipparel.model.stitches import StitchTable
+
+        model.stitch_table = StitchTable.load(path)
         model.eval()
         return model
 

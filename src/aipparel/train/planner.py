@@ -41,7 +41,14 @@ from aipparel.model.planner import (
 from aipparel.model.tasks import IMAGE_TASKS, TASKS
 from aipparel.train.data import TrainingData
 
-__all__ = ["PlannerData", "planner_data", "score_plans", "train_planner"]
+__all__ = [
+    "PlannerData",
+    "count_stitches",
+    "planner_data",
+    "score_plans",
+    "score_stitch_plans",
+    "train_planner",
+]
 
 REPORT = "planner_report.json"
 
@@ -208,7 +215,8 @@ def train_planner(
     log: Callable[[str], None] = print,
 ) -> dict:
     """Train the planner of the model saved in ``model_dir`` on ``shards`` and save
-    it there; returns the report (also written as ``planner_report.json``)."""
+    it there with its stitch table (:func:`count_stitches`); returns the report
+    (also written as ``planner_report.json``)."""
     from aipparel.model.model import AIpparelModel
 
     t0 = time.time()
@@ -274,6 +282,7 @@ def train_planner(
     planner.eval()
     final = _evaluate(planner, val)
     planner.save(model_dir)
+    stitch_scores = count_stitches(model_dir, shards, log)
     report = {
         "shards": [str(s) for s in shards],
         "train_samples": len(train),
@@ -285,6 +294,7 @@ def train_planner(
         "parameters": sum(p.numel() for p in planner.parameters()),
         "seconds": round(time.time() - t0, 1),
         "validation": final,
+        "stitch_table": stitch_scores,
         "history": history,
     }
     path = Path(model_dir) / REPORT
@@ -292,3 +302,85 @@ def train_planner(
     tmp.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
     os.replace(tmp, path)
     return report
+
+
+# --------------------------------------------------------------------------- stitch plans
+
+
+def _garments(shards: Sequence[str | os.PathLike], split: str, skip_flagged: bool):
+    """Every garment of ``split`` (each source and each edit's result) as a Pattern."""
+    from aipparel.data.check import flagged_ids
+    from aipparel.data.dataset import read_dataset
+    from aipparel.pattern.spec import from_spec
+
+    for folder in shards:
+        flagged = (flagged_ids(folder) or set()) if skip_flagged else set()
+        for row in read_dataset(folder, split=split):
+            if row.id in flagged:
+                continue
+            yield from_spec(row.specification)
+            for edit in row.edits:
+                yield from_spec(edit["edited_specification"])
+
+
+def score_stitch_plans(table, patterns) -> dict:
+    """How well ``table`` sews the true plans of ``patterns``: the share of plans
+    seen whole, and of ground-truth stitches reproduced (all plans, and plans
+    not seen whole), in percent."""
+    from aipparel.model.stitches import pattern_topology
+
+    n = seen = 0
+    hit = total = hit_new = total_new = 0
+    for pattern in patterns:
+        plan, truth = pattern_topology(pattern)
+        known = table.known(plan)
+        got = set(table.stitches(plan))
+        right = sum(s in got for s in truth)
+        n += 1
+        seen += known
+        hit += right
+        total += len(truth)
+        if not known:
+            hit_new += right
+            total_new += len(truth)
+    return {
+        "garments": n,
+        "plans_seen": round(100 * seen / max(n, 1), 1),
+        "stitches": round(100 * hit / max(total, 1), 1),
+        "stitches_unseen_plans": round(100 * hit_new / max(total_new, 1), 1),
+    }
+
+
+def count_stitches(
+    model_dir: str | os.PathLike,
+    shards: Sequence[str | os.PathLike],
+    log: Callable[[str], None] = print,
+) -> dict:
+    """Count the stitch table (:mod:`aipparel.model.stitches`) of the training
+    split's garments (edit results included) into ``model_dir``; returns its
+    scores on the validation split (:func:`score_stitch_plans`)."""
+    from aipparel.model.stitches import StitchTable
+
+    t0 = time.time()
+    table = StitchTable.count(_garments(shards, "train", skip_flagged=True))
+    path = table.save(model_dir)
+    log(
+        f"stitch table: {table.garments} training garments, {len(table.exact)} plans, "
+        f"{len(table.pairs)} panel pairs ({path.stat().st_size / 1e6:.1f} MB)"
+    )
+    from aipparel.data.dataset import DatasetError
+
+    try:
+        scores = score_stitch_plans(table, _garments(shards, "validation", skip_flagged=False))
+        scores["split"] = "validation"
+    except DatasetError:  # no validation shards (a tiny build)
+        log("stitch table: no validation split; the training split is scored instead")
+        scores = score_stitch_plans(table, _garments(shards, "train", skip_flagged=True))
+        scores["split"] = "train"
+    scores["seconds"] = round(time.time() - t0, 1)
+    log(
+        f"stitch table on the {scores['split']} split's true plans: {scores['plans_seen']}% seen "
+        f"whole, {scores['stitches']}% of stitches reproduced "
+        f"({scores['stitches_unseen_plans']}% on plans not seen whole)"
+    )
+    return scores

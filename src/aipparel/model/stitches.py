@@ -1,0 +1,156 @@
+"""The stitch plan: which edges of a planned garment are sewn together.
+
+The garment planner (:mod:`aipparel.model.planner`) says which panels a garment
+has and how many edges each; this module says, for such a plan, which edge of
+which panel is sewn to which. It is learned by counting, from the training split:
+
+- **whole plans**: for every plan (the panels with their edge counts, in canonical
+  order) seen in training, the stitches most of its garments have;
+- **pairs of panels**: for a plan never seen whole, every two panels of it (a
+  panel with itself included) take the stitches most training garments with both
+  panels, at those edge counts, have between them. The pairs are taken in the
+  order of how often their choice held in training; a stitch is left out where
+  one of its edges is already sewn.
+
+Why counting and not the decoder: a stitch is a pair of tags drawn from a random
+permutation, so the small decoder's stitch tokens are mostly noise (3% of the
+ground-truth stitches reproduced by the first shipped model), while the
+GarmentCode programs sew the same plan the same way nearly always. Generation
+(:func:`aipparel.model.generation.generate`) writes each edge's tag from this
+plan; the outline of every edge, and hence whether the sewn lengths agree, stays
+the decoder's.
+
+A stitch is ``((i, e), (j, f))``: edge ``e`` of the ``i``-th planned panel and edge
+``f`` of the ``j``-th, with ``(i, e) < (j, f)``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections import Counter
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+from aipparel.tokenizer.commands import canonical_order
+
+__all__ = ["STITCHES_NAME", "StitchTable", "pattern_topology", "plan_key"]
+
+STITCHES_NAME = "stitches.json"
+
+Plan = Sequence[tuple[str, int]]
+Stitch = tuple[tuple[int, int], tuple[int, int]]
+
+
+def plan_key(plan: Plan) -> str:
+    return "|".join(f"{name}:{int(n)}" for name, n in plan)
+
+
+def _pair_key(a: tuple[str, int], b: tuple[str, int]) -> str:
+    return f"{a[0]}:{int(a[1])}|{b[0]}:{int(b[1])}"
+
+
+def pattern_topology(pattern) -> tuple[list[tuple[str, int]], list[Stitch]]:
+    """A pattern's plan (canonical order) and its stitches as plan indices."""
+    order = canonical_order(pattern.panels)
+    index = {name: i for i, name in enumerate(order)}
+    plan = [(name, len(pattern.panels[name].edges)) for name in order]
+    out = []
+    for st in pattern.stitches:
+        a, b = (index[st.a.panel], st.a.edge), (index[st.b.panel], st.b.edge)
+        out.append((a, b) if a <= b else (b, a))
+    return plan, sorted(out)
+
+
+class StitchTable:
+    """Counted stitch plans (see the module notes); :meth:`stitches` answers a plan."""
+
+    def __init__(self, exact: dict | None = None, pairs: dict | None = None, garments: int = 0):
+        #: plan key -> [stitches as [i, e, j, f], garments with that plan, garments with it sewn so]
+        self.exact: dict[str, list] = exact or {}
+        #: pair key -> [stitches as [e, f], garments with both panels, garments with them sewn so]
+        self.pairs: dict[str, list] = pairs or {}
+        self.garments = int(garments)
+
+    # ------------------------------------------------------------------ counting
+    @classmethod
+    def count(cls, patterns: Iterable) -> StitchTable:
+        """The table of ``patterns`` (the training split's garments)."""
+        whole: dict[str, Counter] = {}
+        pairs: dict[str, Counter] = {}
+        n = 0
+        for pattern in patterns:
+            n += 1
+            plan, stitches = pattern_topology(pattern)
+            whole.setdefault(plan_key(plan), Counter())[tuple(stitches)] += 1
+            between: dict[tuple[int, int], list] = {}
+            for (i, e), (j, f) in stitches:
+                between.setdefault((i, j), []).append((e, f))
+            for i in range(len(plan)):
+                for j in range(i, len(plan)):
+                    key = _pair_key(plan[i], plan[j])
+                    pairs.setdefault(key, Counter())[tuple(sorted(between.get((i, j), [])))] += 1
+        exact = {}
+        for key, c in whole.items():
+            best, k = c.most_common(1)[0]
+            exact[key] = [[[a[0], a[1], b[0], b[1]] for a, b in best], sum(c.values()), k]
+        pair_table = {}
+        for key, c in pairs.items():
+            best, k = c.most_common(1)[0]
+            if best:  # a pair mostly not sewn adds nothing to a plan
+                pair_table[key] = [[list(s) for s in best], sum(c.values()), k]
+        return cls(exact, pair_table, n)
+
+    # ------------------------------------------------------------------ answering
+    def stitches(self, plan: Plan) -> list[Stitch]:
+        """The stitches for ``plan`` (canonical order, as the planner gives it)."""
+        plan = [(str(name), int(n)) for name, n in plan]
+        hit = self.exact.get(plan_key(plan))
+        if hit is not None:
+            return [((i, e), (j, f)) for i, e, j, f in hit[0]]
+        choices = []
+        for i in range(len(plan)):
+            for j in range(i, len(plan)):
+                entry = self.pairs.get(_pair_key(plan[i], plan[j]))
+                if entry is None:
+                    continue
+                stitches, total, held = entry
+                choices.append((held / total, total, i, j, stitches))
+        choices.sort(key=lambda c: (-c[0], -c[1], c[2], c[3]))
+        used: set[tuple[int, int]] = set()
+        out: list[Stitch] = []
+        for _share, _total, i, j, stitches in choices:
+            for e, f in stitches:
+                a, b = (i, int(e)), (j, int(f))
+                if a == b or a in used or b in used:
+                    continue
+                if a[1] >= plan[i][1] or b[1] >= plan[j][1]:
+                    continue
+                used.update((a, b))
+                out.append((a, b) if a <= b else (b, a))
+        return sorted(out)
+
+    def known(self, plan: Plan) -> bool:
+        """Whether ``plan`` was seen whole in training."""
+        return plan_key([(str(n), int(e)) for n, e in plan]) in self.exact
+
+    # ------------------------------------------------------------------ save / load
+    def save(self, folder: str | os.PathLike) -> Path:
+        path = Path(folder) / STITCHES_NAME
+        tmp = path.with_name(STITCHES_NAME + ".tmp")
+        raw = {"garments": self.garments, "exact": self.exact, "pairs": self.pairs}
+        tmp.write_text(json.dumps(raw, separators=(",", ":")) + "\n", encoding="utf-8")
+        os.replace(tmp, path)
+        return path
+
+    @classmethod
+    def load(cls, folder: str | os.PathLike) -> StitchTable | None:
+        """The table saved in ``folder``, or None where there is none."""
+        path = Path(folder) / STITCHES_NAME
+        if not path.exists():
+            return None
+        try:
+            raw = json.loads(path.read_text(encoding="utf-8"))
+            return cls(raw["exact"], raw["pairs"], raw.get("garments", 0))
+        except (ValueError, KeyError, TypeError) as err:
+            raise ValueError(f"{path}: not a stitch table ({err})") from None
