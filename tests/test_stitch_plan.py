@@ -63,8 +63,8 @@ def test_the_table_saves_and_loads(reference_patterns, tmp_path) -> None:
     plan, _ = pattern_topology(reference_patterns[60])
     assert back.stitches(plan) == table.stitches(plan)
     assert StitchTable.load(tmp_path / "none") is None
-    (tmp_path / "stitches.json").write_text("{broken", encoding="utf-8")
-    with pytest.raises(ValueError, match="stitches.json"):
+    (tmp_path / "stitches.json.gz").write_bytes(b"{broken")
+    with pytest.raises(ValueError, match="stitches.json.gz"):
         StitchTable.load(tmp_path)
 
 

@@ -1078,16 +1078,19 @@ def train_planner_command(
     batch_size: int = typer.Option(256, "--batch-size"),
     lr: float = typer.Option(2e-3, "--lr", help="peak learning rate (cosine decay)"),
     seed: int = typer.Option(0, "--seed"),
-    stitches_only: bool = typer.Option(
-        False,
-        "--stitches-only",
-        help="only count the stitch table (which edges a plan sews together) from "
-        "the training garments; the planner is left as it is",
+    only: str | None = typer.Option(
+        None,
+        "--only",
+        help="stitches: only count the stitch table (which edges a plan sews "
+        "together); keeper: only train the edit keeper (which source panels an "
+        "edit leaves alone); the rest is left as it is",
     ),
 ) -> None:
     """Train MODEL's garment planner (which panels, how many edges each) on the
     frozen features cached beside the data, count its stitch table (which edges
-    each plan sews together), and save both into MODEL with planner_report.json."""
+    each plan sews together), train its edit keeper (which source panels an edit
+    keeps), and save them into MODEL with planner_report.json and
+    keeper_report.json."""
     from aipparel.model.model import CONFIG_NAME
 
     if not (model / CONFIG_NAME).is_file():
@@ -1097,9 +1100,36 @@ def train_planner_command(
             _fail(f"--data: {folder} is not a built dataset (no data/ folder)")
     if epochs < 1 or batch_size < 1 or lr <= 0:
         _fail("--epochs and --batch-size must be >= 1 and --lr > 0")
-    from aipparel.train.planner import REPORT, count_stitches, train_planner
+    if only not in (None, "stitches", "keeper"):
+        _fail(f"--only: {only!r} is not one of stitches, keeper")
+    from aipparel.train.planner import (
+        KEEPER_REPORT,
+        REPORT,
+        count_stitches,
+        train_keeper,
+        train_planner,
+    )
 
-    if stitches_only:
+    def keeper(required: bool = True) -> None:
+        try:
+            k = train_keeper(model, data, seed=seed, log=lambda m: typer.echo(m, err=True))
+        except ValueError as err:
+            if required:
+                _fail(f"train-planner: {err}")
+            typer.echo(f"no edit keeper: {err}", err=True)
+            return
+        v = k["validation"]
+        typer.echo(
+            f"edit keeper saved in {model} ({k['parameters']:,} parameters, "
+            f"{k['seconds']:.0f} s); validation: precision {v['precision']}%, recall "
+            f"{v['recall']}% of kept panels; report {model / KEEPER_REPORT}"
+        )
+
+    if only == "keeper":
+        _quiet_transformers()
+        keeper()
+        return
+    if only == "stitches":
         scores = count_stitches(model, data, log=lambda m: typer.echo(m, err=True))
         report_path = model / REPORT
         try:
@@ -1131,6 +1161,7 @@ def train_planner_command(
         f"validation: panel set {v['set']}%, #Panel {v['count']}%, #Edge {v['edges']}%, "
         f"Accuracy {v['accuracy']}%; report {model / REPORT}"
     )
+    keeper(required=False)
 
 
 @data_app.command("check")

@@ -107,9 +107,13 @@ class PlanFollower:
     (:meth:`aipparel.model.stitches.StitchTable.stitches`) each edge's stitch tag
     as planned too. The edge kinds and every value are left to the model."""
 
-    def __init__(self, tok, plan: list[tuple[str, int]], stitches=None):
+    def __init__(self, tok, plan: list[tuple[str, int]], stitches=None, copies=None):
         self.tok = tok
         self.plan = [(tok.name_ids(n), max(3, int(e))) for n, e in plan]
+        #: planned panel index -> the source panel's MOVE and edge commands, each
+        #: (token id, values): panels an edit keeps (:mod:`aipparel.model.keeper`),
+        #: written with the source's edge kinds and values
+        self.copies: dict[int, list[tuple[int, np.ndarray]]] = dict(copies or {})
         #: edge (panel index, edge index) -> the edge it is sewn to, where the
         #: stitches are planned too (:mod:`aipparel.model.stitches`); None: the
         #: model's own tags
@@ -148,7 +152,11 @@ class PlanFollower:
             want = [name[self.pos]] if self.pos < len(name) else [self.move]
         elif state in (MOVED, EDGED) and not self.finished:
             planned = self.plan[self.k][1]
-            want = self.close_ids if self.edges >= planned - 1 else self.open_ids
+            copy = self.copies.get(self.k)
+            if copy is not None and self.edges + 1 < len(copy):
+                want = [copy[self.edges + 1][0]]
+            else:
+                want = self.close_ids if self.edges >= planned - 1 else self.open_ids
         elif state == TAG and self.partner is not None and not self.finished:
             want = [self._planned_tag()]
         if want is None:
@@ -157,6 +165,17 @@ class PlanFollower:
         idx = [w for w in want if w < len(allowed)]
         out[idx] = allowed[idx]
         return out if out.any() else allowed
+
+    def copied(self, token: int) -> np.ndarray | None:
+        """The source's values for ``token`` (about to be written) where the
+        current panel is a kept one and ``token`` is its next command."""
+        copy = self.copies.get(self.k)
+        if copy is None or self.finished:
+            return None
+        at = 0 if token == self.move else self.edges + 1 if token in self._edge_set else -1
+        if at < 0 or at >= len(copy) or copy[at][0] != token:
+            return None
+        return copy[at][1]
 
     def _planned_tag(self) -> int:
         edge = (self.k, self.edges - 1)
@@ -214,6 +233,41 @@ def plans_for(model, prompts, encoder_features, text_features, text_mask):
     )
 
 
+def kept_copies(model, prompts, plans, text_features, text_mask) -> list:
+    """Per prompt, the planned panels its edit keeps (:mod:`aipparel.model.keeper`)
+    as {plan index: the source panel's commands}; None where the prompt is no
+    edit or the model has no keeper."""
+    keeper = getattr(model, "keeper", None)
+    out: list = [None] * len(prompts)
+    if keeper is None or text_features is None or plans is None:
+        return out
+    from aipparel.model.keeper import keeper_input
+    from aipparel.model.planner import pooled_text, prompt_source_items, prompt_source_panels
+
+    rows, xs = [], []
+    for i, p in enumerate(prompts):
+        if plans[i] is None or p.source_span is None or p.text_positions is None:
+            continue
+        text = pooled_text(text_features[i][text_mask[i]].float().cpu().numpy())
+        source = prompt_source_items(model.tokenizer, p.input_ids, p.source_span)
+        rows.append(i)
+        xs.append(keeper_input(keeper.config, text, source))
+    if not rows:
+        return out
+    device = next(keeper.parameters()).device
+    kept = keeper.keep(torch.from_numpy(np.stack(xs)).to(device))
+    for i, names in zip(rows, kept, strict=True):
+        p = prompts[i]
+        source = prompt_source_panels(model.tokenizer, p.input_ids, p.params, p.source_span)
+        copies = {}
+        for k, (name, n_edges) in enumerate(plans[i]):
+            cmds = source.get(name)
+            if name in names and cmds is not None and len(cmds) == int(n_edges) + 1:
+                copies[k] = cmds
+        out[i] = copies
+    return out
+
+
 def generate(
     model,
     prompts,
@@ -229,6 +283,7 @@ def generate(
     plans="auto",
     stitch_plans=True,
     feed_forced=True,
+    keep=True,
 ):
     """See :meth:`AIpparelModel.generate`. ``stop_on_repeat`` (constrained
     decoding only): when the model finishes the name of a new panel with a name
@@ -245,6 +300,10 @@ def generate(
     ``stitch_plans``: with a plan, write each edge's stitch tag from the model's
     stitch table (:mod:`aipparel.model.stitches`) where it has one; False leaves
     the tags to the decoder.
+
+    ``keep`` (constrained decoding with a plan): an edit's panels that the
+    model's edit keeper (:mod:`aipparel.model.keeper`) says the instruction leaves
+    alone are written with the source's edge kinds and values.
 
     ``feed_forced`` (constrained decoding with a plan): the tokens the plan and the
     grammar leave no choice about (a planned name, a planned stitch tag, the
@@ -291,11 +350,14 @@ def generate(
     followers = None
     if grammar is not None and plans is not None:
         table = getattr(model, "stitch_table", None) if stitch_plans else None
+        copies = (
+            kept_copies(model, prompts, plans, text_features, text_mask) if keep else [None] * b
+        )
         followers = [
             None
             if p is None
-            else PlanFollower(tok, p, None if table is None else table.stitches(p))
-            for p in plans
+            else PlanFollower(tok, p, None if table is None else table.stitches(p), copies[i])
+            for i, p in enumerate(plans)
         ]
     embeds = model.embed(
         ids,
@@ -377,6 +439,13 @@ def generate(
         nxt = _sample(logits, temperature, top_p, gen).to(device)
         nxt = torch.where(done, torch.full_like(nxt, pad_id), nxt)
         values = _values(model, hidden, nxt)
+        if followers is not None:
+            for i in range(b):
+                f = followers[i]
+                if not done[i] and f is not None and f.copies:
+                    v = f.copied(int(nxt[i]))
+                    if v is not None:
+                        values[i] = torch.as_tensor(v, dtype=values.dtype, device=device)
         chans = _channel_mask(model, nxt)
         # per row the tokens to feed: the chosen one, then (feed_forced) the tokens
         # the plan and grammar leave no choice about, all in one forward pass

@@ -169,6 +169,7 @@ class AIpparelModel(nn.Module):
         self.text_tower = None
         self.planner = None  # the garment planner (aipparel.model.planner), where one is saved
         self.stitch_table = None  # its stitch plans (aipparel.model.stitches), where saved
+        self.keeper = None  # the edit keeper (aipparel.model.keeper), where saved
         self.text_projector = None
         self.text_token_id = None
         if self.config.text_encoder is not None:
@@ -423,6 +424,7 @@ class AIpparelModel(nn.Module):
         plans="auto",
         stitch_plans: bool = True,
         feed_forced: bool = True,
+        keep: bool = True,
     ) -> list:
         """Patterns for a batch of prompts (``prompts.Example`` values built by
         ``build_prompt``). Greedy when ``temperature`` is 0, else temperature / top-p
@@ -435,7 +437,9 @@ class AIpparelModel(nn.Module):
         ``stitch_plans``: with a plan, the stitch tags from this model's stitch
         table (:mod:`aipparel.model.stitches`) where it has one. ``feed_forced``:
         tokens the plan leaves no choice about go in with the token before them
-        (same result, about half the steps)."""
+        (same result, about half the steps). ``keep``: an edit's panels that this
+        model's edit keeper (:mod:`aipparel.model.keeper`) keeps are copied from
+        the source."""
         from aipparel.model.generation import generate
 
         return generate(
@@ -453,6 +457,7 @@ class AIpparelModel(nn.Module):
             plans,
             stitch_plans,
             feed_forced,
+            keep,
         )
 
     # ------------------------------------------------------------------ save / load
@@ -484,6 +489,8 @@ class AIpparelModel(nn.Module):
             self.planner.save(path)
         if getattr(self, "stitch_table", None) is not None:
             self.stitch_table.save(path)
+        if getattr(self, "keeper", None) is not None:
+            self.keeper.save(path)
         cfg = asdict(self.config)
         cfg["stitch_seed"] = self.tokenizer.stitch_seed
         (path / CONFIG_NAME).write_text(json.dumps(cfg, indent=2) + "\n")
@@ -532,6 +539,12 @@ class AIpparelModel(nn.Module):
         from aipparel.model.stitches import StitchTable
 
         model.stitch_table = StitchTable.load(path)
+        from aipparel.model.keeper import Keeper
+
+        keeper = Keeper.load(path)
+        if keeper is not None:
+            keeper.requires_grad_(False)
+            model.keeper = keeper
         model.eval()
         return model
 

@@ -49,6 +49,7 @@ __all__ = [
     "plan_inputs",
     "pooled_text",
     "prompt_source_items",
+    "prompt_source_panels",
     "source_plan",
     "target_arrays",
 ]
@@ -254,3 +255,32 @@ def prompt_source_items(tok, input_ids, span) -> list[tuple[str, int]] | None:
             i = k
         i += 1
     return items
+
+
+def prompt_source_panels(tok, input_ids, params, span) -> dict[str, list[tuple[int, np.ndarray]]]:
+    """Per panel of the source pattern written in a prompt (an edit's), its MOVE
+    and edge commands in order, each as (token id, its normalised values)."""
+    if span is None:
+        return {}
+    ids = [int(t) for t in np.asarray(input_ids)[span[0] : span[1]]]
+    values = np.asarray(params, dtype=np.float32)[span[0] : span[1]]
+    start, move = tok.id(V.PANEL_START), tok.id(V.MOVE)
+    end_panel = tok.id(V.PANEL_END)
+    commands = {tok.id(c) for c in V.COMMANDS}
+    out: dict[str, list[tuple[int, np.ndarray]]] = {}
+    i = 0
+    while i < len(ids):
+        if ids[i] == start:
+            j = i + 1
+            while j < len(ids) and ids[j] != move:
+                j += 1
+            name = tok.text.decode(ids[i + 1 : j]).strip()
+            k, cmds = j, []
+            while k < len(ids) and ids[k] != end_panel:
+                if ids[k] in commands:
+                    cmds.append((ids[k], values[k].copy()))
+                k += 1
+            out[name] = cmds
+            i = k
+        i += 1
+    return out

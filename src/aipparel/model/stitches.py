@@ -26,6 +26,7 @@ A stitch is ``((i, e), (j, f))``: edge ``e`` of the ``i``-th planned panel and e
 
 from __future__ import annotations
 
+import gzip
 import json
 import os
 from collections import Counter
@@ -36,7 +37,7 @@ from aipparel.tokenizer.commands import canonical_order
 
 __all__ = ["STITCHES_NAME", "StitchTable", "pattern_topology", "plan_key"]
 
-STITCHES_NAME = "stitches.json"
+STITCHES_NAME = "stitches.json.gz"
 
 Plan = Sequence[tuple[str, int]]
 Stitch = tuple[tuple[int, int], tuple[int, int]]
@@ -139,7 +140,9 @@ class StitchTable:
         path = Path(folder) / STITCHES_NAME
         tmp = path.with_name(STITCHES_NAME + ".tmp")
         raw = {"garments": self.garments, "exact": self.exact, "pairs": self.pairs}
-        tmp.write_text(json.dumps(raw, separators=(",", ":")) + "\n", encoding="utf-8")
+        # mtime=0: the same table gives the same bytes
+        with open(tmp, "wb") as f, gzip.GzipFile(fileobj=f, mode="wb", mtime=0) as z:
+            z.write(json.dumps(raw, separators=(",", ":")).encode("utf-8"))
         os.replace(tmp, path)
         return path
 
@@ -150,7 +153,8 @@ class StitchTable:
         if not path.exists():
             return None
         try:
-            raw = json.loads(path.read_text(encoding="utf-8"))
+            with gzip.open(path, "rt", encoding="utf-8") as f:
+                raw = json.load(f)
             return cls(raw["exact"], raw["pairs"], raw.get("garments", 0))
-        except (ValueError, KeyError, TypeError) as err:
+        except (OSError, ValueError, KeyError, TypeError) as err:
             raise ValueError(f"{path}: not a stitch table ({err})") from None

@@ -44,6 +44,7 @@ from aipparel.train.data import TrainingData
 __all__ = [
     "PlannerData",
     "count_stitches",
+    "train_keeper",
     "planner_data",
     "score_plans",
     "score_stitch_plans",
@@ -384,3 +385,147 @@ def count_stitches(
         f"({scores['stitches_unseen_plans']}% on plans not seen whole)"
     )
     return scores
+
+
+# --------------------------------------------------------------------------- the edit keeper
+
+KEEPER_REPORT = "keeper_report.json"
+
+
+def _keeper_arrays(data: TrainingData, config, log: Callable[[str], None]):
+    """(inputs (S, in_dim), labels (S, n): 1 kept, 0 changed, -1 not keepable) of
+    ``data``'s edit samples."""
+    from aipparel.model.keeper import keeper_input, kept_panels
+
+    samples = list(data.pools.get("edit", []))
+    texts = sorted({data.text_of("edit", s) for s in samples})
+    pooled: dict[str, np.ndarray] = {}
+    for start in range(0, len(texts), 1024):
+        part = texts[start : start + 1024]
+        feats, mask = data.encoded_texts(part)
+        for j, t in enumerate(part):
+            pooled[t] = pooled_text(feats[j][mask[j]].numpy())
+        log(f"  instruction features {min(start + 1024, len(texts))}/{len(texts)}")
+    index = {n: i for i, n in enumerate(config.classes)}
+    xs, ys = [], []
+    for s in samples:
+        source, result = data._pattern(s.row), data._pattern(s.row, s.edit)
+        xs.append(keeper_input(config, pooled[data.text_of("edit", s)], pattern_items(source)))
+        y = np.full(config.n, -1.0, dtype=np.float32)
+        for name, kept in kept_panels(source, result).items():
+            if name in index:
+                y[index[name]] = float(kept)
+        ys.append(y)
+    return np.stack(xs), np.stack(ys)
+
+
+def _keeper_scores(keeper, x: np.ndarray, y: np.ndarray) -> dict:
+    with torch.no_grad():
+        keeper.eval()
+        prob = torch.sigmoid(keeper(torch.from_numpy(x))).numpy()
+    pred = prob >= keeper.config.threshold
+    known = y >= 0
+    tp = int((pred & (y == 1) & known).sum())
+    fp = int((pred & (y == 0) & known).sum())
+    fn = int((~pred & (y == 1) & known).sum())
+    return {
+        "panels": int(known.sum()),
+        "kept_share": round(100 * float((y == 1).sum()) / max(int(known.sum()), 1), 1),
+        "precision": round(100 * tp / max(tp + fp, 1), 1),
+        "recall": round(100 * tp / max(tp + fn, 1), 1),
+        "accuracy": round(
+            100 * float(((pred == (y == 1)) & known).sum()) / max(int(known.sum()), 1), 1
+        ),
+    }
+
+
+def train_keeper(
+    model_dir: str | os.PathLike,
+    shards: Sequence[str | os.PathLike],
+    *,
+    epochs: int = 20,
+    batch_size: int = 256,
+    lr: float = 2e-3,
+    seed: int = 0,
+    feature_cache: str | os.PathLike | None = None,
+    log: Callable[[str], None] = print,
+) -> dict:
+    """Train the edit keeper (:mod:`aipparel.model.keeper`) of the model saved in
+    ``model_dir`` on the edits of ``shards`` and save it there; the epoch with the
+    best validation accuracy is kept. Returns the report (also written as
+    ``keeper_report.json``)."""
+    from aipparel.model.keeper import Keeper, KeeperConfig
+    from aipparel.model.model import AIpparelModel
+
+    t0 = time.time()
+    model = AIpparelModel.from_pretrained(model_dir)
+    if model.text_tower is None:
+        raise ValueError(f"{model_dir}: the model has no sentence encoder to read instructions")
+    config = KeeperConfig()
+    arrays = {}
+    for split in ("train", "validation"):
+        log(f"{split}: reading the edits and their cached features")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                data = _split_data(model, shards, split, feature_cache)
+            except ValueError:
+                if split == "train":
+                    raise
+                log("validation: no samples; the training split is scored instead")
+                arrays[split] = arrays["train"]
+                continue
+        if not data.pools.get("edit"):
+            if split == "train":
+                raise ValueError("no edit samples in the training split")
+            arrays[split] = arrays["train"]
+            continue
+        arrays[split] = _keeper_arrays(data, config, log)
+        log(f"{split}: {len(arrays[split][0])} edits")
+    (xt, yt), (xv, yv) = arrays["train"], arrays["validation"]
+    torch.manual_seed(seed)
+    keeper = Keeper(config)
+    opt = torch.optim.AdamW(keeper.parameters(), lr=lr, weight_decay=1e-4)
+    rng = np.random.default_rng(seed)
+    best, best_state, history = -1.0, None, []
+    for epoch in range(epochs):
+        keeper.train()
+        losses = []
+        order = rng.permutation(len(xt))
+        for start in range(0, len(order), batch_size):
+            idx = order[start : start + batch_size]
+            x, y = torch.from_numpy(xt[idx]), torch.from_numpy(yt[idx])
+            known = y >= 0
+            logits = keeper(x)
+            loss = torch.nn.functional.binary_cross_entropy_with_logits(logits[known], y[known])
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            losses.append(float(loss.detach()))
+        scores = _keeper_scores(keeper, xv, yv)
+        history.append({"epoch": epoch + 1, "loss": float(np.mean(losses)), **scores})
+        log(
+            f"epoch {epoch + 1}/{epochs}: loss {np.mean(losses):.4f}, validation precision "
+            f"{scores['precision']}%, recall {scores['recall']}%, accuracy {scores['accuracy']}%"
+        )
+        if scores["accuracy"] > best:
+            best = scores["accuracy"]
+            best_state = {k: v.detach().clone() for k, v in keeper.state_dict().items()}
+    keeper.load_state_dict(best_state)
+    keeper.eval()
+    keeper.save(model_dir)
+    report = {
+        "shards": [str(s) for s in shards],
+        "train_edits": len(xt),
+        "validation_edits": len(xv),
+        "epochs": epochs,
+        "parameters": sum(p.numel() for p in keeper.parameters()),
+        "seconds": round(time.time() - t0, 1),
+        "validation": _keeper_scores(keeper, xv, yv),
+        "history": history,
+    }
+    path = Path(model_dir) / KEEPER_REPORT
+    tmp = path.with_name(KEEPER_REPORT + ".tmp")
+    tmp.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+    return report
