@@ -18,7 +18,7 @@ from aipparel.model.keeper import Keeper, KeeperConfig, kept_panels, same_panel
 from aipparel.model.model import AIpparelModel
 from aipparel.model.pipeline import prepare
 from aipparel.model.planner import pattern_items
-from aipparel.model.stitches import pattern_topology
+from aipparel.model.stitches import StitchTable, pattern_topology
 from aipparel.pattern.spec import from_spec
 
 runner = CliRunner()
@@ -37,8 +37,10 @@ def test_kept_panels_compare_geometry_and_placement() -> None:
 
 def test_a_keeper_that_keeps_everything_copies_the_source(tiny_model_dir, tmp_path) -> None:
     """An untrained decoder with a keeper that keeps every panel writes an edit
-    of a skirt, planned as the skirt, as the skirt itself (to float32)."""
+    of a skirt, planned as the skirt, as the skirt itself (to float32), sewn as
+    the skirt is (the source's stitches come first, an empty table adds none)."""
     model = AIpparelModel.from_pretrained(tiny_model_dir)
+    model.stitch_table = StitchTable.count([])
     torch.manual_seed(0)
     model.keeper = Keeper(KeeperConfig(threshold=0.0))  # sigmoid >= 0: all kept
     skirt = flared_skirt()
@@ -50,6 +52,7 @@ def test_a_keeper_that_keeps_everything_copies_the_source(tiny_model_dir, tmp_pa
         assert [e.kind for e in got.edges] == [e.kind for e in panel.edges]
         np.testing.assert_allclose(got.vertices, panel.vertices, atol=0.05)
         np.testing.assert_allclose(got.translation, panel.translation, atol=0.05)
+    assert pattern_topology(g.pattern) == pattern_topology(skirt)
     free = model.generate(
         [req.prompt], max_new_tokens=1500, texts=[req.words], plans=[plan], keep=False
     )[0]

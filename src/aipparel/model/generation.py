@@ -32,6 +32,46 @@ class Generated:
     params: np.ndarray | None = None  # (len(ids), 8) regressed values, normalised
 
 
+class _GrowingLayer:
+    """Mixed into Hugging Face's ``DynamicLayer``: the keys and values live in
+    buffers that double when full, so a step copies only its new states (the
+    stock layer concatenates the whole cache every step: at batch 16 that was
+    40% of the generation time)."""
+
+    def lazy_initialization(self, key_states, value_states) -> None:
+        super().lazy_initialization(key_states, value_states)
+        self._kbuf = self._vbuf = None
+        self._n = 0
+
+    def update(self, key_states, value_states, *args, **kwargs):
+        if not self.is_initialized:
+            self.lazy_initialization(key_states, value_states)
+        n, add = self._n, key_states.shape[-2]
+        if self._kbuf is None or n + add > self._kbuf.shape[-2]:
+            cap = max(2 * (n + add), 64)
+            shape = (*key_states.shape[:-2], cap, key_states.shape[-1])
+            kbuf, vbuf = key_states.new_empty(shape), value_states.new_empty(shape)
+            if n:
+                kbuf[..., :n, :] = self._kbuf[..., :n, :]
+                vbuf[..., :n, :] = self._vbuf[..., :n, :]
+            self._kbuf, self._vbuf = kbuf, vbuf
+        self._kbuf[..., n : n + add, :] = key_states
+        self._vbuf[..., n : n + add, :] = value_states
+        self._n = n + add
+        self.keys, self.values = self._kbuf[..., : self._n, :], self._vbuf[..., : self._n, :]
+        return self.keys, self.values
+
+
+def _growing_cache():
+    """A ``DynamicCache`` whose layers grow by doubling (:class:`_GrowingLayer`)."""
+    from transformers.cache_utils import DynamicCache, DynamicLayer
+
+    layer = type("GrowingLayer", (_GrowingLayer, DynamicLayer), {})
+    cache = DynamicCache()
+    cache.layer_class_to_replicate = layer
+    return cache
+
+
 def _grammar(model) -> PatternGrammar:
     g = getattr(model, "_grammar_cache", None)
     if g is None or g.vocab_size != model.backbone.get_input_embeddings().weight.shape[0]:
@@ -233,6 +273,33 @@ def plans_for(model, prompts, encoder_features, text_features, text_mask):
     )
 
 
+def edit_stitches(tok, prompt, plan, planned: list) -> list:
+    """``planned`` (the stitch table's stitches for ``plan``), where ``prompt`` is
+    an edit, with the source's own stitches between panels that the source has
+    with the planned edge counts put first; the table's fill in where both
+    edges are free."""
+    if getattr(prompt, "source_span", None) is None:
+        return planned
+    from aipparel.model.planner import prompt_source_items, prompt_source_stitches
+
+    source_edges = dict(prompt_source_items(tok, prompt.input_ids, prompt.source_span))
+    index = {name: k for k, (name, n) in enumerate(plan) if source_edges.get(name) == int(n)}
+    out, used = [], set()
+    for (pa, ea), (pb, eb) in prompt_source_stitches(tok, prompt.input_ids, prompt.source_span):
+        if pa in index and pb in index:
+            a, b = (index[pa], ea), (index[pb], eb)
+            if a != b and a not in used and b not in used:
+                used.update((a, b))
+                out.append((a, b) if a <= b else (b, a))
+    for a, b in planned:
+        if a[0] in index and b[0] in index:
+            continue  # both panels are the source's: its stitches between them stand
+        if tuple(a) not in used and tuple(b) not in used:
+            used.update((tuple(a), tuple(b)))
+            out.append((tuple(a), tuple(b)))
+    return sorted(out)
+
+
 def kept_copies(model, prompts, plans, text_features, text_mask) -> list:
     """Per prompt, the planned panels its edit keeps (:mod:`aipparel.model.keeper`)
     as {plan index: the source panel's commands}; None where the prompt is no
@@ -356,7 +423,12 @@ def generate(
         followers = [
             None
             if p is None
-            else PlanFollower(tok, p, None if table is None else table.stitches(p), copies[i])
+            else PlanFollower(
+                tok,
+                p,
+                None if table is None else edit_stitches(tok, prompts[i], p, table.stitches(p)),
+                copies[i],
+            )
             for i, p in enumerate(plans)
         ]
     embeds = model.embed(
@@ -369,7 +441,8 @@ def generate(
         text_mask=text_mask,
     )
     positions = (attn.cumsum(-1) - 1).clamp(min=0)
-    out = model._backbone(embeds, attn, positions, use_cache=use_cache)
+    cache = _growing_cache() if use_cache else None
+    out = model._backbone(embeds, attn, positions, cache=cache, use_cache=use_cache)
     cache = out.cache if use_cache else None
     hidden = out.hidden_states[-1][:, -1]
     logits = out.logits[:, -1].float()

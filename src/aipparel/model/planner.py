@@ -50,6 +50,7 @@ __all__ = [
     "pooled_text",
     "prompt_source_items",
     "prompt_source_panels",
+    "prompt_source_stitches",
     "source_plan",
     "target_arrays",
 ]
@@ -284,3 +285,29 @@ def prompt_source_panels(tok, input_ids, params, span) -> dict[str, list[tuple[i
             i = k
         i += 1
     return out
+
+
+def prompt_source_stitches(tok, input_ids, span) -> list[tuple[tuple[str, int], tuple[str, int]]]:
+    """The stitches of the source pattern written in a prompt (an edit's): pairs
+    of (panel name, edge index) whose edges carry the same stitch tag."""
+    if span is None:
+        return []
+    ids = [int(t) for t in np.asarray(input_ids)[span[0] : span[1]]]
+    start, move = tok.id(V.PANEL_START), tok.id(V.MOVE)
+    edge_ids = {tok.id(c) for c in V.COMMANDS if c != V.MOVE}
+    tags = {tok.id(t) for t in V.STITCH_TAGS}
+    sides: dict[int, list[tuple[str, int]]] = {}
+    name, edge, i = None, -1, 0
+    while i < len(ids):
+        t = ids[i]
+        if t == start:
+            j = i + 1
+            while j < len(ids) and ids[j] != move:
+                j += 1
+            name, edge, i = tok.text.decode(ids[i + 1 : j]).strip(), -1, j
+        elif t in edge_ids:
+            edge += 1
+        elif t in tags and name is not None:
+            sides.setdefault(t, []).append((name, edge))
+        i += 1
+    return [(a[0], a[1]) for a in sides.values() if len(a) == 2]
