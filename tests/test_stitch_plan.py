@@ -63,8 +63,9 @@ def test_the_table_saves_and_loads(reference_patterns, tmp_path) -> None:
     plan, _ = pattern_topology(reference_patterns[60])
     assert back.stitches(plan) == table.stitches(plan)
     assert StitchTable.load(tmp_path / "none") is None
-    (tmp_path / "stitches.json.gz").write_bytes(b"{broken")
-    with pytest.raises(ValueError, match="stitches.json.gz"):
+    assert len(back.exact) == len(table.exact) and back.garments == 50
+    (tmp_path / "stitches.npz").write_bytes(b"{broken")
+    with pytest.raises(ValueError, match="stitches.npz"):
         StitchTable.load(tmp_path)
 
 

@@ -26,18 +26,19 @@ A stitch is ``((i, e), (j, f))``: edge ``e`` of the ``i``-th planned panel and e
 
 from __future__ import annotations
 
-import gzip
-import json
 import os
+import zipfile
 from collections import Counter
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
+
+import numpy as np
 
 from aipparel.tokenizer.commands import canonical_order
 
 __all__ = ["STITCHES_NAME", "StitchTable", "pattern_topology", "plan_key"]
 
-STITCHES_NAME = "stitches.json.gz"
+STITCHES_NAME = "stitches.npz"
 
 Plan = Sequence[tuple[str, int]]
 Stitch = tuple[tuple[int, int], tuple[int, int]]
@@ -68,9 +69,9 @@ class StitchTable:
 
     def __init__(self, exact: dict | None = None, pairs: dict | None = None, garments: int = 0):
         #: plan key -> [stitches as [i, e, j, f], garments with that plan, garments with it sewn so]
-        self.exact: dict[str, list] = exact or {}
+        self.exact: Mapping[str, list] = exact if exact is not None else {}
         #: pair key -> [stitches as [e, f], garments with both panels, garments with them sewn so]
-        self.pairs: dict[str, list] = pairs or {}
+        self.pairs: Mapping[str, list] = pairs if pairs is not None else {}
         self.garments = int(garments)
 
     # ------------------------------------------------------------------ counting
@@ -137,12 +138,23 @@ class StitchTable:
 
     # ------------------------------------------------------------------ save / load
     def save(self, folder: str | os.PathLike) -> Path:
+        """Write ``stitches.npz``: per table its keys, the counts and the stitches
+        packed in one integer array (it loads in milliseconds)."""
         path = Path(folder) / STITCHES_NAME
-        tmp = path.with_name(STITCHES_NAME + ".tmp")
-        raw = {"garments": self.garments, "exact": self.exact, "pairs": self.pairs}
-        # mtime=0: the same table gives the same bytes
-        with open(tmp, "wb") as f, gzip.GzipFile(fileobj=f, mode="wb", mtime=0) as z:
-            z.write(json.dumps(raw, separators=(",", ":")).encode("utf-8"))
+        tmp = path.with_name(STITCHES_NAME + ".tmp.npz")
+        arrays = {"garments": np.array(self.garments, dtype=np.int64)}
+        for name, table, width in (("exact", self.exact, 4), ("pairs", self.pairs, 2)):
+            keys = list(table)
+            rows = [np.asarray(table[k][0], dtype=np.int16).reshape(-1, width) for k in keys]
+            arrays[f"{name}_keys"] = np.frombuffer("\n".join(keys).encode("utf-8"), dtype=np.uint8)
+            arrays[f"{name}_counts"] = np.array(
+                [[table[k][1], table[k][2]] for k in keys], dtype=np.int64
+            ).reshape(-1, 2)
+            arrays[f"{name}_offsets"] = np.cumsum([0] + [len(r) for r in rows]).astype(np.int64)
+            arrays[f"{name}_data"] = (
+                np.concatenate(rows) if rows else np.zeros((0, width), dtype=np.int16)
+            )
+        np.savez_compressed(tmp, **arrays)
         os.replace(tmp, path)
         return path
 
@@ -153,8 +165,38 @@ class StitchTable:
         if not path.exists():
             return None
         try:
-            with gzip.open(path, "rt", encoding="utf-8") as f:
-                raw = json.load(f)
-            return cls(raw["exact"], raw["pairs"], raw.get("garments", 0))
-        except (OSError, ValueError, KeyError, TypeError) as err:
+            with np.load(path) as z:
+                raw = {k: z[k] for k in z.files}
+            tables = [_Packed(raw, name) for name in ("exact", "pairs")]
+            return cls(tables[0], tables[1], int(raw["garments"]))
+        except (OSError, ValueError, KeyError, zipfile.BadZipFile) as err:
             raise ValueError(f"{path}: not a stitch table ({err})") from None
+
+
+class _Packed(Mapping):
+    """One table as saved: key -> [stitches, garments, garments sewn so], each
+    entry unpacked when asked for."""
+
+    def __init__(self, raw: dict, name: str):
+        text = raw[f"{name}_keys"].tobytes().decode("utf-8")
+        keys = text.split("\n") if text else []
+        self._index = {k: i for i, k in enumerate(keys)}
+        self._counts = raw[f"{name}_counts"]
+        self._offsets = raw[f"{name}_offsets"]
+        self._data = raw[f"{name}_data"]
+        if len(self._counts) != len(keys) or len(self._offsets) != len(keys) + 1:
+            raise ValueError(f"{name}: {len(keys)} keys but {len(self._counts)} counts")
+
+    def __getitem__(self, key: str) -> list:
+        i = self._index[key]
+        rows = self._data[self._offsets[i] : self._offsets[i + 1]].tolist()
+        return [rows, int(self._counts[i, 0]), int(self._counts[i, 1])]
+
+    def __iter__(self):
+        return iter(self._index)
+
+    def __len__(self) -> int:
+        return len(self._index)
+
+    def __contains__(self, key) -> bool:
+        return key in self._index
