@@ -41,7 +41,8 @@ def test_counted_plans_sew_real_garments_as_garmentcode_does(reference_patterns)
     assert seen["stitches"] >= 90.0, seen  # measured 95.9
     new = score_stitch_plans(table, held)
     assert 20.0 < new["plans_seen"] < 90.0, new  # measured 54.7
-    # plans never seen whole are sewn from pairs of panels: measured 73.1%
+    # plans never seen whole: the nearest seen plan with the same panels, then
+    # pairs of panels (measured 74.4%)
     assert new["stitches_unseen_plans"] >= 60.0, new
 
 

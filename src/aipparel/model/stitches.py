@@ -110,6 +110,18 @@ class StitchTable:
         hit = self.exact.get(plan_key(plan))
         if hit is not None:
             return [((i, e), (j, f)) for i, e, j, f in hit[0]]
+        used: set[tuple[int, int]] = set()
+        out: list[Stitch] = []
+        near = self._nearest(plan)
+        if near is not None:  # a seen plan with the same panels: its stitches where counts agree
+            other, rows = near
+            for i, e, j, f in rows:
+                if other[i][1] != plan[i][1] or other[j][1] != plan[j][1]:
+                    continue
+                a, b = (i, e), (j, f)
+                if a not in used and b not in used:
+                    used.update((a, b))
+                    out.append((a, b))
         choices = []
         for i in range(len(plan)):
             for j in range(i, len(plan)):
@@ -119,8 +131,6 @@ class StitchTable:
                 stitches, total, held = entry
                 choices.append((held / total, total, i, j, stitches))
         choices.sort(key=lambda c: (-c[0], -c[1], c[2], c[3]))
-        used: set[tuple[int, int]] = set()
-        out: list[Stitch] = []
         for _share, _total, i, j, stitches in choices:
             for e, f in stitches:
                 a, b = (i, int(e)), (j, int(f))
@@ -131,6 +141,27 @@ class StitchTable:
                 used.update((a, b))
                 out.append((a, b) if a <= b else (b, a))
         return sorted(out)
+
+    def _nearest(self, plan: list[tuple[str, int]]):
+        """The seen plan with the same panel names whose edge counts differ least
+        (then the most common), as (its plan, its stitch rows); None if none."""
+        if getattr(self, "_by_names", None) is None:
+            by_names: dict[tuple[str, ...], list[str]] = {}
+            for key in self.exact:
+                names = tuple(part.rsplit(":", 1)[0] for part in key.split("|"))
+                by_names.setdefault(names, []).append(key)
+            self._by_names = by_names
+        keys = self._by_names.get(tuple(name for name, _ in plan))
+        if not keys:
+            return None
+        best = None
+        for key in keys:
+            other = [(p.rsplit(":", 1)[0], int(p.rsplit(":", 1)[1])) for p in key.split("|")]
+            off = sum(abs(a[1] - b[1]) for a, b in zip(plan, other, strict=True))
+            rank = (off, -self.exact[key][1], key)
+            if best is None or rank < best[0]:
+                best = (rank, other, key)
+        return best[1], self.exact[best[2]][0]
 
     def known(self, plan: Plan) -> bool:
         """Whether ``plan`` was seen whole in training."""
