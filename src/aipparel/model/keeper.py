@@ -18,10 +18,8 @@ planned edge count can be kept.
 
 from __future__ import annotations
 
-import json
 import os
-from dataclasses import asdict, dataclass
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -95,32 +93,16 @@ class Keeper(nn.Module):
 
     # ------------------------------------------------------------------ save / load
     def save(self, folder: str | os.PathLike) -> None:
-        from safetensors.torch import save_file
+        from aipparel.model.planner import save_net
 
-        folder = Path(folder)
-        folder.mkdir(parents=True, exist_ok=True)
-        state = {k: v.detach().contiguous() for k, v in self.state_dict().items()}
-        tmp = folder / (KEEPER_WEIGHTS + ".tmp")
-        save_file(state, str(tmp))
-        os.replace(tmp, folder / KEEPER_WEIGHTS)
-        cfg = asdict(self.config)
-        cfg["classes"] = list(cfg["classes"])
-        (folder / KEEPER_CONFIG).write_text(json.dumps(cfg, indent=2) + "\n", encoding="utf-8")
+        save_net(self, folder, KEEPER_WEIGHTS, KEEPER_CONFIG)
 
     @classmethod
     def load(cls, folder: str | os.PathLike) -> Keeper | None:
         """The keeper saved in ``folder``, or None where there is none."""
-        from safetensors.torch import load_file
+        from aipparel.model.planner import load_net
 
-        folder = Path(folder)
-        if not (folder / KEEPER_WEIGHTS).exists():
-            return None
-        raw = json.loads((folder / KEEPER_CONFIG).read_text(encoding="utf-8"))
-        raw["classes"] = tuple(raw["classes"])
-        keeper = cls(KeeperConfig(**raw))
-        keeper.load_state_dict(load_file(str(folder / KEEPER_WEIGHTS)))
-        keeper.eval()
-        return keeper
+        return load_net(cls, KeeperConfig, folder, KEEPER_WEIGHTS, KEEPER_CONFIG)
 
 
 def keeper_input(config: KeeperConfig, text: np.ndarray, source) -> np.ndarray:

@@ -45,12 +45,15 @@ __all__ = [
     "PLANNER_WEIGHTS",
     "Planner",
     "PlannerConfig",
+    "load_net",
     "pattern_items",
     "plan_inputs",
     "pooled_text",
+    "prompt_source",
     "prompt_source_items",
     "prompt_source_panels",
     "prompt_source_stitches",
+    "save_net",
     "source_plan",
     "target_arrays",
 ]
@@ -144,32 +147,43 @@ class Planner(nn.Module):
 
     # ------------------------------------------------------------------ save / load
     def save(self, folder: str | os.PathLike) -> None:
-        from safetensors.torch import save_file
-
-        folder = Path(folder)
-        folder.mkdir(parents=True, exist_ok=True)
-        state = {k: v.detach().contiguous() for k, v in self.state_dict().items()}
-        tmp = folder / (PLANNER_WEIGHTS + ".tmp")
-        save_file(state, str(tmp))
-        os.replace(tmp, folder / PLANNER_WEIGHTS)
-        cfg = asdict(self.config)
-        cfg["classes"] = list(cfg["classes"])
-        (folder / PLANNER_CONFIG).write_text(json.dumps(cfg, indent=2) + "\n", encoding="utf-8")
+        save_net(self, folder, PLANNER_WEIGHTS, PLANNER_CONFIG)
 
     @classmethod
     def load(cls, folder: str | os.PathLike) -> Planner | None:
         """The planner saved in ``folder``, or None where there is none."""
-        from safetensors.torch import load_file
+        return load_net(cls, PlannerConfig, folder, PLANNER_WEIGHTS, PLANNER_CONFIG)
 
-        folder = Path(folder)
-        if not (folder / PLANNER_WEIGHTS).exists():
-            return None
-        raw = json.loads((folder / PLANNER_CONFIG).read_text(encoding="utf-8"))
-        raw["classes"] = tuple(raw["classes"])
-        planner = cls(PlannerConfig(**raw))
-        planner.load_state_dict(load_file(str(folder / PLANNER_WEIGHTS)))
-        planner.eval()
-        return planner
+
+def save_net(net: nn.Module, folder, weights: str, config_name: str) -> None:
+    """Save a small network with a dataclass ``config`` (its ``classes`` a tuple)
+    as ``weights`` (safetensors, written atomically) and ``config_name`` (JSON)."""
+    from safetensors.torch import save_file
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    state = {k: v.detach().contiguous() for k, v in net.state_dict().items()}
+    tmp = folder / (weights + ".tmp")
+    save_file(state, str(tmp))
+    os.replace(tmp, folder / weights)
+    cfg = asdict(net.config)
+    cfg["classes"] = list(cfg["classes"])
+    (folder / config_name).write_text(json.dumps(cfg, indent=2) + "\n", encoding="utf-8")
+
+
+def load_net(cls, config_cls, folder, weights: str, config_name: str):
+    """The network :func:`save_net` wrote in ``folder`` (in eval mode), or None."""
+    from safetensors.torch import load_file
+
+    folder = Path(folder)
+    if not (folder / weights).exists():
+        return None
+    raw = json.loads((folder / config_name).read_text(encoding="utf-8"))
+    raw["classes"] = tuple(raw["classes"])
+    net = cls(config_cls(**raw))
+    net.load_state_dict(load_file(str(folder / weights)))
+    net.eval()
+    return net
 
 
 # --------------------------------------------------------------------------- inputs
@@ -231,44 +245,20 @@ def pattern_items(pattern) -> list[tuple[str, int]]:
     return [(name, len(p.edges)) for name, p in pattern.panels.items()]
 
 
-def prompt_source_items(tok, input_ids, span) -> list[tuple[str, int]] | None:
-    """The (name, edge count) pairs of the source pattern written in a prompt's
-    tokens ``input_ids[span[0]:span[1]]`` (an edit's), read from the tokens alone."""
+def prompt_source(tok, input_ids, span, params=None) -> list[tuple[str, list[tuple]]]:
+    """The source pattern written in a prompt's tokens ``input_ids[span[0]:span[1]]``
+    (an edit's), read from the tokens alone: per panel its name and its commands
+    in order (MOVE first), each as (token id, its normalised values from
+    ``params`` or None, the stitch tag that follows it or None)."""
     if span is None:
-        return None
+        return []
     ids = [int(t) for t in np.asarray(input_ids)[span[0] : span[1]]]
-    start, move = tok.id(V.PANEL_START), tok.id(V.MOVE)
-    end_panel = tok.id(V.PANEL_END)
-    edge_ids = {tok.id(c) for c in V.COMMANDS if c != V.MOVE}
-    items: list[tuple[str, int]] = []
-    i = 0
-    while i < len(ids):
-        if ids[i] == start:
-            j = i + 1
-            while j < len(ids) and ids[j] != move:
-                j += 1
-            name = tok.text.decode(ids[i + 1 : j]).strip()
-            k, edges = j, 0
-            while k < len(ids) and ids[k] != end_panel:
-                edges += ids[k] in edge_ids
-                k += 1
-            items.append((name, edges))
-            i = k
-        i += 1
-    return items
-
-
-def prompt_source_panels(tok, input_ids, params, span) -> dict[str, list[tuple[int, np.ndarray]]]:
-    """Per panel of the source pattern written in a prompt (an edit's), its MOVE
-    and edge commands in order, each as (token id, its normalised values)."""
-    if span is None:
-        return {}
-    ids = [int(t) for t in np.asarray(input_ids)[span[0] : span[1]]]
-    values = np.asarray(params, dtype=np.float32)[span[0] : span[1]]
+    values = None if params is None else np.asarray(params, dtype=np.float32)[span[0] : span[1]]
     start, move = tok.id(V.PANEL_START), tok.id(V.MOVE)
     end_panel = tok.id(V.PANEL_END)
     commands = {tok.id(c) for c in V.COMMANDS}
-    out: dict[str, list[tuple[int, np.ndarray]]] = {}
+    tags = {tok.id(t) for t in V.STITCH_TAGS}
+    out: list[tuple[str, list[tuple]]] = []
     i = 0
     while i < len(ids):
         if ids[i] == start:
@@ -279,35 +269,38 @@ def prompt_source_panels(tok, input_ids, params, span) -> dict[str, list[tuple[i
             k, cmds = j, []
             while k < len(ids) and ids[k] != end_panel:
                 if ids[k] in commands:
-                    cmds.append((ids[k], values[k].copy()))
+                    tag = ids[k + 1] if k + 1 < len(ids) and ids[k + 1] in tags else None
+                    cmds.append((ids[k], None if values is None else values[k].copy(), tag))
                 k += 1
-            out[name] = cmds
+            out.append((name, cmds))
             i = k
         i += 1
     return out
 
 
+def prompt_source_items(tok, input_ids, span) -> list[tuple[str, int]] | None:
+    """The (name, edge count) pairs of the source pattern written in a prompt's
+    tokens ``input_ids[span[0]:span[1]]`` (an edit's), read from the tokens alone."""
+    if span is None:
+        return None
+    return [(name, max(len(cmds) - 1, 0)) for name, cmds in prompt_source(tok, input_ids, span)]
+
+
+def prompt_source_panels(tok, input_ids, params, span) -> dict[str, list[tuple[int, np.ndarray]]]:
+    """Per panel of the source pattern written in a prompt (an edit's), its MOVE
+    and edge commands in order, each as (token id, its normalised values)."""
+    return {
+        name: [(t, v) for t, v, _ in cmds]
+        for name, cmds in prompt_source(tok, input_ids, span, params)
+    }
+
+
 def prompt_source_stitches(tok, input_ids, span) -> list[tuple[tuple[str, int], tuple[str, int]]]:
     """The stitches of the source pattern written in a prompt (an edit's): pairs
     of (panel name, edge index) whose edges carry the same stitch tag."""
-    if span is None:
-        return []
-    ids = [int(t) for t in np.asarray(input_ids)[span[0] : span[1]]]
-    start, move = tok.id(V.PANEL_START), tok.id(V.MOVE)
-    edge_ids = {tok.id(c) for c in V.COMMANDS if c != V.MOVE}
-    tags = {tok.id(t) for t in V.STITCH_TAGS}
     sides: dict[int, list[tuple[str, int]]] = {}
-    name, edge, i = None, -1, 0
-    while i < len(ids):
-        t = ids[i]
-        if t == start:
-            j = i + 1
-            while j < len(ids) and ids[j] != move:
-                j += 1
-            name, edge, i = tok.text.decode(ids[i + 1 : j]).strip(), -1, j
-        elif t in edge_ids:
-            edge += 1
-        elif t in tags and name is not None:
-            sides.setdefault(t, []).append((name, edge))
-        i += 1
+    for name, cmds in prompt_source(tok, input_ids, span):
+        for edge, (_, _, tag) in enumerate(cmds[1:]):
+            if tag is not None:
+                sides.setdefault(tag, []).append((name, edge))
     return [(a[0], a[1]) for a in sides.values() if len(a) == 2]
