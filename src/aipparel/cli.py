@@ -1105,7 +1105,7 @@ def train_planner_command(
     from aipparel.train.planner import (
         KEEPER_REPORT,
         REPORT,
-        count_stitches,
+        recount_stitches,
         train_keeper,
         train_planner,
     )
@@ -1130,19 +1130,10 @@ def train_planner_command(
         keeper()
         return
     if only == "stitches":
-        scores = count_stitches(model, data, log=lambda m: typer.echo(m, err=True))
-        report_path = model / REPORT
-        try:
-            report = json.loads(report_path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            report = {}
-        report["stitch_table"] = scores
-        tmp = report_path.with_name(REPORT + ".tmp")
-        tmp.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
-        os.replace(tmp, report_path)
+        scores = recount_stitches(model, data, log=lambda m: typer.echo(m, err=True))
         typer.echo(
-            f"stitch table saved in {model}: {scores['stitches']}% of the validation "
-            f"split's stitches reproduced from their true plans; report {report_path}"
+            f"stitch table saved in {model}: {scores['stitches']}% of the {scores['split']} "
+            f"split's stitches reproduced from their true plans; report {model / REPORT}"
         )
         return
     _quiet_transformers()

@@ -280,19 +280,24 @@ def edit_stitches(tok, prompt, plan, planned: list) -> list:
     edges are free."""
     if getattr(prompt, "source_span", None) is None:
         return planned
-    from aipparel.model.planner import prompt_source_items, prompt_source_stitches
+    from aipparel.model.planner import prompt_source
 
-    source_edges = dict(prompt_source_items(tok, prompt.input_ids, prompt.source_span))
-    index = {name: k for k, (name, n) in enumerate(plan) if source_edges.get(name) == int(n)}
+    source = prompt_source(tok, prompt.input_ids, prompt.source_span)
+    edges = {name: len(cmds) - 1 for name, cmds in source}
+    index = {name: k for k, (name, n) in enumerate(plan) if edges.get(name) == int(n)}
+    sides: dict[int, list[tuple[int, int]]] = {}  # the source's tags -> their edges
+    for name, cmds in source:
+        for e, (_, _, tag) in enumerate(cmds[1:]):
+            if tag is not None and name in index:
+                sides.setdefault(tag, []).append((index[name], e))
+    sourced = set(index.values())
     out, used = [], set()
-    for (pa, ea), (pb, eb) in prompt_source_stitches(tok, prompt.input_ids, prompt.source_span):
-        if pa in index and pb in index:
-            a, b = (index[pa], ea), (index[pb], eb)
-            if a != b and a not in used and b not in used:
-                used.update((a, b))
-                out.append((a, b) if a <= b else (b, a))
+    for pair in sides.values():
+        if len(pair) == 2 and pair[0] != pair[1] and not used & set(pair):
+            used.update(pair)
+            out.append(tuple(sorted(pair)))
     for a, b in planned:
-        if a[0] in index and b[0] in index:
+        if a[0] in sourced and b[0] in sourced:
             continue  # both panels are the source's: its stitches between them stand
         if tuple(a) not in used and tuple(b) not in used:
             used.update((tuple(a), tuple(b)))
@@ -309,28 +314,28 @@ def kept_copies(model, prompts, plans, text_features, text_mask) -> list:
     if keeper is None or text_features is None or plans is None:
         return out
     from aipparel.model.keeper import keeper_input
-    from aipparel.model.planner import pooled_text, prompt_source_items, prompt_source_panels
+    from aipparel.model.planner import pooled_text, prompt_source
 
-    rows, xs = [], []
+    rows, xs, sources = [], [], []
     for i, p in enumerate(prompts):
         if plans[i] is None or p.source_span is None or p.text_positions is None:
             continue
         text = pooled_text(text_features[i][text_mask[i]].float().cpu().numpy())
-        source = prompt_source_items(model.tokenizer, p.input_ids, p.source_span)
+        source = dict(prompt_source(model.tokenizer, p.input_ids, p.source_span, p.params))
         rows.append(i)
-        xs.append(keeper_input(keeper.config, text, source))
+        sources.append(source)
+        items = [(name, len(cmds) - 1) for name, cmds in source.items()]
+        xs.append(keeper_input(keeper.config, text, items))
     if not rows:
         return out
     device = next(keeper.parameters()).device
     kept = keeper.keep(torch.from_numpy(np.stack(xs)).to(device))
-    for i, names in zip(rows, kept, strict=True):
-        p = prompts[i]
-        source = prompt_source_panels(model.tokenizer, p.input_ids, p.params, p.source_span)
+    for i, names, source in zip(rows, kept, sources, strict=True):
         copies = {}
         for k, (name, n_edges) in enumerate(plans[i]):
             cmds = source.get(name)
             if name in names and cmds is not None and len(cmds) == int(n_edges) + 1:
-                copies[k] = cmds
+                copies[k] = [(t, v) for t, v, _ in cmds]
         out[i] = copies
     return out
 

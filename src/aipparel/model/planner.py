@@ -51,8 +51,6 @@ __all__ = [
     "pooled_text",
     "prompt_source",
     "prompt_source_items",
-    "prompt_source_panels",
-    "prompt_source_stitches",
     "save_net",
     "source_plan",
     "target_arrays",
@@ -284,23 +282,3 @@ def prompt_source_items(tok, input_ids, span) -> list[tuple[str, int]] | None:
     if span is None:
         return None
     return [(name, max(len(cmds) - 1, 0)) for name, cmds in prompt_source(tok, input_ids, span)]
-
-
-def prompt_source_panels(tok, input_ids, params, span) -> dict[str, list[tuple[int, np.ndarray]]]:
-    """Per panel of the source pattern written in a prompt (an edit's), its MOVE
-    and edge commands in order, each as (token id, its normalised values)."""
-    return {
-        name: [(t, v) for t, v, _ in cmds]
-        for name, cmds in prompt_source(tok, input_ids, span, params)
-    }
-
-
-def prompt_source_stitches(tok, input_ids, span) -> list[tuple[tuple[str, int], tuple[str, int]]]:
-    """The stitches of the source pattern written in a prompt (an edit's): pairs
-    of (panel name, edge index) whose edges carry the same stitch tag."""
-    sides: dict[int, list[tuple[str, int]]] = {}
-    for name, cmds in prompt_source(tok, input_ids, span):
-        for edge, (_, _, tag) in enumerate(cmds[1:]):
-            if tag is not None:
-                sides.setdefault(tag, []).append((name, edge))
-    return [(a[0], a[1]) for a in sides.values() if len(a) == 2]

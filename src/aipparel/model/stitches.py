@@ -73,6 +73,7 @@ class StitchTable:
         #: pair key -> [stitches as [e, f], garments with both panels, garments with them sewn so]
         self.pairs: Mapping[str, list] = pairs if pairs is not None else {}
         self.garments = int(garments)
+        self._by_names: dict[tuple[str, ...], list[str]] | None = None  # see _nearest
 
     # ------------------------------------------------------------------ counting
     @classmethod
@@ -145,7 +146,7 @@ class StitchTable:
     def _nearest(self, plan: list[tuple[str, int]]):
         """The seen plan with the same panel names whose edge counts differ least
         (then the most common), as (its plan, its stitch rows); None if none."""
-        if getattr(self, "_by_names", None) is None:
+        if self._by_names is None:
             by_names: dict[tuple[str, ...], list[str]] = {}
             for key in self.exact:
                 names = tuple(part.rsplit(":", 1)[0] for part in key.split("|"))

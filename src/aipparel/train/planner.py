@@ -44,10 +44,11 @@ from aipparel.train.data import TrainingData
 __all__ = [
     "PlannerData",
     "count_stitches",
-    "train_keeper",
     "planner_data",
+    "recount_stitches",
     "score_plans",
     "score_stitch_plans",
+    "train_keeper",
     "train_planner",
 ]
 
@@ -387,6 +388,26 @@ def count_stitches(
     return scores
 
 
+def recount_stitches(
+    model_dir: str | os.PathLike,
+    shards: Sequence[str | os.PathLike],
+    log: Callable[[str], None] = print,
+) -> dict:
+    """:func:`count_stitches` alone, its scores written into the planner's
+    report (``stitch_table``) beside what is there."""
+    scores = count_stitches(model_dir, shards, log)
+    path = Path(model_dir) / REPORT
+    try:
+        report = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        report = {}
+    report["stitch_table"] = scores
+    tmp = path.with_name(REPORT + ".tmp")
+    tmp.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+    return scores
+
+
 # --------------------------------------------------------------------------- the edit keeper
 
 KEEPER_REPORT = "keeper_report.json"
@@ -496,6 +517,8 @@ def train_keeper(
             idx = order[start : start + batch_size]
             x, y = torch.from_numpy(xt[idx]), torch.from_numpy(yt[idx])
             known = y >= 0
+            if not known.any():  # no keepable panel in this batch
+                continue
             logits = keeper(x)
             loss = torch.nn.functional.binary_cross_entropy_with_logits(logits[known], y[known])
             opt.zero_grad()
