@@ -21,6 +21,7 @@ model:
   image_encoder: efficientnet-lite0
   freeze_image_tower: true
   image_size: 256
+  loop_starts: true
 optim:
   lr: 8.0e-4
   betas: [0.9, 0.95]

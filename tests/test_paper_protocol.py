@@ -3,9 +3,12 @@
 The 40 constructed cases of ``../shared/reference/aipparel_eval_cases`` carry,
 per prediction / ground-truth pair, the seven figures the authors' public
 evaluator returned for them (``official.json``; -1 where it leaves a figure
-undefined). Every figure must come out the same, through the Python API and
-through ``aipparel evaluate --protocol paper``; the split-level means follow the
-training script's rule. The hand-made cases below pin the rules the 40 cases
+undefined). They were made by calling the evaluator on two files, so they are
+checked under the ``file`` listing (each file's ``panel_order``): every figure
+must come out the same, through the Python API and through ``aipparel evaluate
+--protocol paper --match paper-file``; the split-level means follow the training
+script's rule. The ``classes`` listing (the default, what the training script
+hands the evaluator) differs only in how the panels are listed. The hand-made cases below pin the rules the 40 cases
 do not reach (an empty prediction, a name missing from the ground truth, a
 duplicated predicted stitch).
 """
@@ -53,7 +56,7 @@ def test_every_figure_of_the_40_cases(cases):
     for case, want in sorted(official.items()):
         pred = load_pattern(root / "pred" / f"{case}.json")
         gt = load_pattern(root / "gt" / f"{case}.json")
-        got = paper_figures(pred, gt)
+        got = paper_figures(pred, gt, "file")
         for key in FIGURES:
             if not _close(getattr(got, key), want[key]):
                 wrong.append(f"{case} {key}: {getattr(got, key)} != {want[key]}")
@@ -70,7 +73,7 @@ def test_the_protocol_differs_from_ours_where_the_readme_says(cases):
         load_pattern(root / "pred" / f"{case}.json"),
         load_pattern(root / "gt" / f"{case}.json"),
     )
-    paper = compare(pred, gt, protocol="paper")
+    paper = compare(pred, gt, "paper-file", protocol="paper")
     ours = compare(pred, gt, "name")
     assert paper.edge_acc == 1.0 and paper.edge_in_correct_acc == pytest.approx(0.2)
     assert paper.panel_l2 == pytest.approx(official[case]["panel_l2"], rel=1e-4)
@@ -84,12 +87,12 @@ def test_cli_paper_protocol_and_split_means(cases, tmp_path):
     out = tmp_path / "report.json"
     result = runner.invoke(
         app,
-        ["evaluate", "--pred", str(root / "pred"), "--gt", str(root / "gt"), "--protocol", "paper", "--out", str(out)],
+        ["evaluate", "--pred", str(root / "pred"), "--gt", str(root / "gt"), "--protocol", "paper", "--match", "paper-file", "--out", str(out)],
     )  # fmt: skip
     assert result.exit_code == 0, result.output
     assert "protocol: paper" in result.output
     rep = json.loads(out.read_text())
-    assert rep["protocol"] == "paper" and rep["match"] == "paper"
+    assert rep["protocol"] == "paper" and rep["match"] == "paper-file"
     by_id = {s["id"]: s for s in rep["per_sample"]}
     assert set(by_id) == set(official)
     for case, want in official.items():
@@ -118,6 +121,47 @@ def test_cli_paper_protocol_and_split_means(cases, tmp_path):
     assert json.loads(plain.output.strip().splitlines()[-1])["protocol"] == "project"
 
 
+@pytest.mark.reference
+def test_listed_by_class_as_the_training_script_does(cases, reference_dir):
+    """The training script reads ground truths with the GarmentCodeData panel
+    classifier and decodes predictions in token (class) order: the file's
+    ``panel_order`` does not reach the evaluator. Shuffling or reversing it
+    changes nothing then, while the file listing scores those cases 19-35 cm."""
+    root, official = cases
+    classes_path = reference_dir / "aipparel_outputs" / "panel_classes_garmentcodedata.json"
+    if not classes_path.exists():
+        pytest.skip(f"{classes_path} not found: the shared reference folder is incomplete")
+    rank = {n: i for i, n in enumerate(json.loads(classes_path.read_text(encoding="utf-8")))}
+    for base in ("ref", "coll", "out0", "out1"):
+        gt = load_pattern(root / "gt" / f"{base}__identical.json")
+        names = listed_panels(gt)
+        assert names == sorted(gt.panels, key=rank.__getitem__)
+        same = paper_figures(gt, gt)
+        for change in ("shuffle_order", "reverse_order"):
+            case = f"{base}__{change}"
+            if case not in official:
+                continue
+            pred = load_pattern(root / "pred" / f"{case}.json")
+            assert paper_figures(pred, gt) == same, case
+            assert paper_figures(pred, gt, "file").panel_l2 == pytest.approx(
+                official[case]["panel_l2"], rel=1e-4
+            )
+            assert official[case]["panel_l2"] > 1.0
+    # the other 36 cases change one panel, not the order: both listings agree
+    # wherever the file lists the panels as GarmentCode orders them
+    agree = 0
+    for case in official:
+        if case.endswith(("shuffle_order", "reverse_order")):
+            continue
+        pred = load_pattern(root / "pred" / f"{case}.json")
+        gt = load_pattern(root / "gt" / f"{case}.json")
+        by_class, by_file = paper_figures(pred, gt), paper_figures(pred, gt, "file")
+        assert by_class.panel_acc == by_file.panel_acc and by_class.edge_acc == by_file.edge_acc
+        assert by_class.stitch_acc == by_file.stitch_acc
+        agree += 1
+    assert agree >= 30
+
+
 # --------------------------------------------------------------------------- rules by hand
 
 
@@ -144,14 +188,16 @@ def test_edge_acc_by_name_over_listed_predicted_panels():
     panels = {("not_in_truth" if n == names[0] else n): (renamed if n == names[0] else p) for n, p in SKIRT.panels.items()}  # fmt: skip
     order = tuple("not_in_truth" if n == names[0] else n for n in names)
     pred = SKIRT.replace(panels=panels, panel_order=order, stitches=())
-    f = paper_figures(pred, SKIRT)
+    f = paper_figures(pred, SKIRT, "file")
     assert f.edge_acc == pytest.approx((len(names) - 1) / len(names))
     assert f.edge_in_correct_acc == 1.0  # by position the renamed panel is still compared
     assert f.stitch_acc == 0.0
-    # a panel the order does not list is not counted at all
+    # a panel the file's order does not list is not counted at all
     shorter = SKIRT.replace(panel_order=tuple(names[1:]))
-    g = paper_figures(shorter, SKIRT)
+    g = paper_figures(shorter, SKIRT, "file")
     assert g.panel_acc == 0.0 and g.edge_acc == 1.0
+    # listed by class, the file's order plays no part
+    assert paper_figures(shorter, SKIRT) == paper_figures(SKIRT, SKIRT)
 
 
 def test_a_later_stitch_of_the_same_edge_replaces_the_earlier():
@@ -195,6 +241,11 @@ def test_cli_bad_protocol_and_match(tmp_path):
     assert both.exit_code == 2 and "--match" in both.stderr
     ok = runner.invoke(app, [*base, "--protocol", "paper"])
     assert ok.exit_code == 0 and "protocol: paper" in ok.output
+    listed = runner.invoke(app, [*base, "--protocol", "paper", "--match", "paper-file", "--json"])
+    assert listed.exit_code == 0
+    assert json.loads(listed.output.strip().splitlines()[-1])["match"] == "paper-file"
+    with pytest.raises(ValueError, match="unknown panel listing"):
+        listed_panels(SKIRT, "placement")
 
 
 def test_q_and_minus_q_are_one_rotation_in_both_protocols():

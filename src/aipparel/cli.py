@@ -499,7 +499,7 @@ def evaluate(
     match: str | None = typer.Option(
         None,
         "--match",
-        help="panel matching of the project protocol: name (default), position or hungarian",
+        help="panel matching: name (default), position or hungarian; under --protocol paper, paper (default: panels listed by class, as the paper's tables) or paper-file (each file's panel_order)",
     ),
     protocol: str = typer.Option(
         "project",
@@ -513,14 +513,15 @@ def evaluate(
     (#Panel/#Edge Acc, Panel/Rot/Transl L2, #Stitch Acc, validity)."""
     from aipparel.evaluate.io import evaluate_sources, format_table, write_report
     from aipparel.evaluate.matching import POLICIES
-    from aipparel.evaluate.metrics import PROTOCOLS
+    from aipparel.evaluate.metrics import PAPER_MATCHES, PROTOCOLS
 
     if protocol not in PROTOCOLS:
         _fail(f"--protocol: unknown metric protocol {protocol!r} (use {', '.join(PROTOCOLS)})")
-    if protocol == "paper" and match is not None:
+    if protocol == "paper" and match is not None and match not in PAPER_MATCHES:
         _fail(
             "--match: the paper protocol has its own matching (by name for #Edge and "
-            "#Stitch, by position for the rest); leave --match out"
+            "#Stitch, by position for the rest): paper (panels listed by class) or "
+            "paper-file (each file's panel_order)"
         )
     match = match or ("paper" if protocol == "paper" else "name")
     if protocol == "project" and match not in POLICIES:

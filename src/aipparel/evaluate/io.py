@@ -26,7 +26,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from aipparel.evaluate.metrics import compare, failure, report
+from aipparel.evaluate.metrics import PAPER_MATCHES, compare, failure, report
 from aipparel.pattern.collection import read_jsonl_records, read_records
 from aipparel.pattern.errors import SpecError
 from aipparel.pattern.spec import Pattern, load_pattern
@@ -124,12 +124,13 @@ def evaluate_sources(
 
     ``progress`` (optional) gets ``start(total)`` and one ``advance()`` per sample.
     ``protocol``: ``"project"`` (under ``match``) or ``"paper"`` (the authors'
-    evaluator, :mod:`aipparel.evaluate.paper`; ``match`` is then ``"paper"``).
+    evaluator, :mod:`aipparel.evaluate.paper`; ``match`` is then ``"paper"``, panels
+    listed by class as the paper's tables, or ``"paper-file"``, by each file's order).
     Every ground-truth id is a sample; one without a prediction is scored as a
     ``missing`` failure, an unreadable prediction as ``undecodable``. Predictions
     with ids not in the ground truth are counted (``extra_predictions``).
     """
-    if protocol == "paper":
+    if protocol == "paper" and match not in PAPER_MATCHES:
         match = "paper"
     truth = read_source(gt, strict=True)
     if not truth:

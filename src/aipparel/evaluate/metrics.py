@@ -36,7 +36,9 @@ Two protocols. ``project`` (the default) is the above, under a matching policy.
 ``paper`` computes what the authors' evaluator computes
 (:mod:`aipparel.evaluate.paper`: #Edge and #Stitch Acc by name, the L2 figures by
 position, a different point set and averaging); its samples have ``match ==
-"paper"``, no stitch precision or F1, and no #Edge Acc for an empty or failed
+"paper"`` (panels listed in panel-class order, as the authors' training script
+lists them: the paper's tables) or ``"paper-file"`` (each file's ``panel_order``,
+the evaluator on two files), no stitch precision or F1, and no #Edge Acc for an empty or failed
 prediction (the original's -1). Every report names its protocol.
 
 Over a data set (:func:`summarize`), as the paper reports them: #Panel Acc,
@@ -59,7 +61,7 @@ from dataclasses import asdict, dataclass
 
 from aipparel.evaluate.features import PanelFeatures, pattern_features, point_distance
 from aipparel.evaluate.matching import POLICIES, match_panels
-from aipparel.evaluate.paper import paper_figures
+from aipparel.evaluate.paper import LISTINGS, paper_figures
 from aipparel.pattern.placement import quaternion_distance
 from aipparel.pattern.spec import Pattern, Stitch
 from aipparel.pattern.validate import pattern_is_valid
@@ -78,9 +80,16 @@ POLICY_DESCRIPTIONS = {
     "name": "panels matched by name",
     "position": "i-th predicted panel with i-th ground-truth panel in panel order",
     "hungarian": "optimal assignment on shape + placement + edge-count cost (names ignored)",
-    "paper": "as the authors' evaluator: #Edge and #Stitch Acc by name, Panel/Rot/Transl L2 "
-    "and edge_in_correct_acc by position in panel_order",
+    "paper": "as the authors' evaluator in their training script: #Edge and #Stitch Acc by "
+    "name, Panel/Rot/Transl L2 and edge_in_correct_acc by position, both patterns' panels "
+    "listed in GarmentCodeData panel-class order",
+    "paper-file": "as the authors' evaluator called on two files: #Edge and #Stitch Acc by "
+    "name, Panel/Rot/Transl L2 and edge_in_correct_acc by position in each file's panel_order",
 }
+
+#: the paper protocol's two matchings -> how they list panels (aipparel.evaluate.paper)
+PAPER_MATCHES = {"paper": "classes", "paper-file": "file"}
+assert set(PAPER_MATCHES.values()) == set(LISTINGS)
 
 PROTOCOLS = ("project", "paper")
 
@@ -144,8 +153,10 @@ def _check_policy(match: str, protocol: str = "project") -> None:
     if protocol not in PROTOCOLS:
         raise ValueError(f"unknown metric protocol {protocol!r} (use {', '.join(PROTOCOLS)})")
     if protocol == "paper":
-        if match != "paper":
-            raise ValueError("the paper protocol has its own matching (match='paper')")
+        if match not in PAPER_MATCHES:
+            raise ValueError(
+                "the paper protocol has its own matching (match='paper' or 'paper-file')"
+            )
     elif match not in POLICIES:
         raise ValueError(f"unknown panel matching {match!r} (use {', '.join(POLICIES)})")
 
@@ -199,7 +210,8 @@ def compare(
     task: str | None = None,
     garment_type: str | None = None,
 ) -> SampleMetrics:
-    """All metrics of one pair, under ``protocol`` (``"paper"`` takes ``match="paper"``).
+    """All metrics of one pair, under ``protocol`` (``"paper"`` takes ``match="paper"``
+    or ``"paper-file"``).
 
     Neither the prediction's validity nor the panels' features depend on the
     policy: to score a pair under several policies, pass ``valid`` and
@@ -212,7 +224,9 @@ def compare(
     if valid is None:
         valid = pattern_is_valid(pred)
     if protocol == "paper":
-        return _compare_paper(pred, gt, valid, id=id, task=task, garment_type=garment_type)
+        return _compare_paper(
+            pred, gt, valid, match, id=id, task=task, garment_type=garment_type
+        )
     n_pred, n_gt = len(pred.panels), len(gt.panels)
     if features is None:
         pf = pattern_features(pred)
@@ -262,12 +276,14 @@ def compare(
     )
 
 
-def _compare_paper(pred: Pattern, gt: Pattern, valid: bool, **meta) -> SampleMetrics:
-    f = paper_figures(pred, gt)
+def _compare_paper(
+    pred: Pattern, gt: Pattern, valid: bool, match: str, **meta
+) -> SampleMetrics:
+    f = paper_figures(pred, gt, PAPER_MATCHES[match])
     return SampleMetrics(
         **meta,
         status="ok" if pred.panels else "empty",
-        match="paper",
+        match=match,
         protocol="paper",
         panels_pred=len(pred.panels),
         panels_gt=len(gt.panels),

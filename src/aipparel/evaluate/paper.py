@@ -8,17 +8,33 @@ against its output on 40 constructed cases (``tests/test_paper_protocol.py``).
 It differs from the project's own protocol (:mod:`aipparel.evaluate.metrics`) in
 ways that matter:
 
-- **Panels are listed** in the file's ``panel_order`` (only the names it lists;
-  a name it lists twice counts twice), or, without one, in GarmentCode's order
-  by placement (:func:`~aipparel.pattern.placement.garmentcode_panel_order`).
-  A listed name with no panel is skipped here (the original raises).
+- **Panels are listed** one of two ways (``listing``):
+
+  - ``"classes"`` (the default): in the order of the 75 GarmentCodeData panel
+    classes, unknown names last. This is what the authors' *training script*
+    hands its evaluator, and so what the paper's tables measure: the dataset
+    reads each ground truth with its panel classifier
+    (``NNSewingPattern(spec, panel_classifier=...)``, whose ``panel_order()``
+    ignores the file's list and sorts by class), and the decoder builds each
+    prediction's list in token order, which the tokenizer writes in class
+    order. The file's ``panel_order`` plays no part.
+  - ``"file"``: the file's ``panel_order`` (only the names it lists; a name it
+    lists twice counts twice), or, without one, GarmentCode's order by
+    placement (:func:`~aipparel.pattern.placement.garmentcode_panel_order`):
+    the evaluator called on two specification files, as the 40 reference cases
+    were made. A listed name with no panel is skipped here (the original raises).
+
+  Our decoder restores GarmentCode's placement order into ``panel_order``, and
+  two panels a few centimetres apart swap places in it; under ``"file"`` that
+  alone costs a prediction its Panel L2, which the authors' own pipeline never
+  saw.
 - **#Panel Acc**: 1 when both lists have the same length; 0 for an empty prediction.
 - **#Edge Acc** matches panels **by name**: the share of listed predicted panels
   whose name is listed in the ground truth with the same edge count. Not defined
   for an empty prediction.
 - Everything else only when the panel counts are equal, and it matches panels
-  **by position** in the two lists, so a prediction listing the right panels in
-  another order is scored against the wrong panels:
+  **by position** in the two lists, so (under ``"file"``) a prediction listing
+  the right panels in another order is scored against the wrong panels:
 
   - **edge_in_correct_acc**: the share of position pairs with equal edge counts;
   - **Panel L2** (cm): per pair, each panel as ``2E + 1`` points -- vertex 0, then
@@ -55,6 +71,7 @@ import numpy as np
 
 from aipparel.pattern.placement import euler_to_quaternion, garmentcode_panel_order
 from aipparel.pattern.spec import Circle, Cubic, Panel, Pattern, Quadratic
+from aipparel.tokenizer.commands import canonical_order
 
 #: the figures, in the order the authors' evaluator returns them
 FIGURES = (
@@ -81,8 +98,20 @@ class PaperFigures:
     stitch_acc: float | None = None
 
 
-def listed_panels(pattern: Pattern) -> list[str]:
+#: how a pattern's panels are listed for the by-position figures (module notes)
+LISTINGS = {
+    "classes": "GarmentCodeData panel-class order, as the authors' training script "
+    "lists ground truths and predictions (the paper's tables)",
+    "file": "each file's panel_order, as the evaluator called on two specification files",
+}
+
+
+def listed_panels(pattern: Pattern, listing: str = "classes") -> list[str]:
     """The panel names the evaluator walks through, in its order (see the module notes)."""
+    if listing not in LISTINGS:
+        raise ValueError(f"unknown panel listing {listing!r} (use {', '.join(LISTINGS)})")
+    if listing == "classes":
+        return canonical_order(pattern.panels)
     if pattern.panel_order is None:
         return garmentcode_panel_order(pattern.panels)
     return [name for name in pattern.panel_order if name in pattern.panels]
@@ -181,9 +210,10 @@ def _stitch_acc(pred: Pattern, gt: Pattern) -> float:
     return hits / max(len(gt.stitches), 1)
 
 
-def paper_figures(pred: Pattern, gt: Pattern) -> PaperFigures:
-    """The seven figures of one pair, as the authors' evaluator computes them."""
-    pred_names, gt_names = listed_panels(pred), listed_panels(gt)
+def paper_figures(pred: Pattern, gt: Pattern, listing: str = "classes") -> PaperFigures:
+    """The seven figures of one pair, as the authors' evaluator computes them,
+    both patterns' panels listed by ``listing`` (see :data:`LISTINGS`)."""
+    pred_names, gt_names = listed_panels(pred, listing), listed_panels(gt, listing)
     if not pred.panels or not pred_names:
         return PaperFigures(panel_acc=0.0)
     same_count = len(pred_names) == len(gt_names)

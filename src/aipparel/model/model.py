@@ -39,6 +39,7 @@ from torch.nn import functional as F
 
 from aipparel.tokenizer import vocab as V
 from aipparel.tokenizer.stats import EDGE_RANGE, QUANT_LEVELS, QUAT_RANGE
+from aipparel.tokenizer.starts import FILE_NAME as STARTS_FILE
 
 CONFIG_NAME = "aipparel_config.json"
 HEADS_NAME = "aipparel_heads.safetensors"
@@ -484,6 +485,10 @@ class AIpparelModel(nn.Module):
         self.backbone.save_pretrained(path / "backbone", safe_serialization=True)
         self.tokenizer.text.save_pretrained(path / "tokenizer")
         self.tokenizer.stats.save(path / "stats.json")
+        if self.tokenizer.starts is not None:
+            self.tokenizer.starts.save(path)
+        elif (path / STARTS_FILE).exists():
+            (path / STARTS_FILE).unlink()
         save_file(self.heads_state(), str(path / HEADS_NAME))
         if getattr(self, "planner", None) is not None:
             self.planner.save(path)
@@ -502,6 +507,7 @@ class AIpparelModel(nn.Module):
         from transformers import AutoModelForCausalLM, AutoTokenizer
 
         from aipparel.tokenizer.commands import PatternTokenizer
+        from aipparel.tokenizer.starts import LoopStarts
         from aipparel.tokenizer.stats import NormStats
 
         path = Path(path)
@@ -509,7 +515,9 @@ class AIpparelModel(nn.Module):
             raise FileNotFoundError(f"{path}: no {CONFIG_NAME} (not a saved AIpparel model)")
         cfg = AIpparelConfig(**json.loads((path / CONFIG_NAME).read_text()))
         text = AutoTokenizer.from_pretrained(str(path / "tokenizer"), local_files_only=True)
-        tok = PatternTokenizer(text, NormStats.load(path / "stats.json"), cfg.stitch_seed)
+        tok = PatternTokenizer(
+            text, NormStats.load(path / "stats.json"), cfg.stitch_seed, LoopStarts.load(path)
+        )
         if cfg.backbone_class == "LlavaForConditionalGeneration":
             from transformers import LlavaForConditionalGeneration as Loader
         else:

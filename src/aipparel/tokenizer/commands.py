@@ -38,6 +38,7 @@ from aipparel.pattern.geometry import arc_apex, bezier_controls
 from aipparel.pattern.placement import euler_to_quaternion, panel_universal_translation
 from aipparel.pattern.spec import Circle, Cubic, Pattern, Quadratic
 from aipparel.tokenizer import vocab as V
+from aipparel.tokenizer.starts import LoopStarts
 from aipparel.tokenizer.stats import GCD_STATS, NormStats
 
 #: the 75 GarmentCodeData panel classes, in the original tokenizer's order
@@ -89,12 +90,21 @@ class PatternTokenizer:
     ``len(text_tokenizer)``).
     """
 
-    def __init__(self, text_tokenizer, stats: NormStats = GCD_STATS, stitch_seed: int = 0):
+    def __init__(
+        self,
+        text_tokenizer,
+        stats: NormStats = GCD_STATS,
+        stitch_seed: int = 0,
+        starts: LoopStarts | None = None,
+    ):
         from aipparel.tokenizer.text import add_pattern_tokens
 
         self.text = text_tokenizer
         self.stats = stats
         self.stitch_seed = stitch_seed
+        #: with a table, loops are written from their lowest vertex and turned
+        #: back to GarmentCode's start on decoding (:mod:`aipparel.tokenizer.starts`)
+        self.starts = starts
         self.token_ids = add_pattern_tokens(text_tokenizer)
         self.id_tokens = {i: t for t, i in self.token_ids.items()}
         self._edge_shift, self._edge_scale = stats.edge_shift(), stats.edge_scale()
@@ -157,6 +167,8 @@ class PatternTokenizer:
         faults = structural_errors(pattern)
         if faults:
             raise EncodeError(f"{faults[0].path}: {faults[0].message}")
+        if self.starts is not None:
+            pattern = self.starts.canonical(pattern)
         order = canonical_order(pattern.panels)
         rank: dict[tuple[str, int], int] = {}
         for name in order:

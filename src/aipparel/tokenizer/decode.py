@@ -104,11 +104,14 @@ def decode(tok, ids, params=None, restore: bool = True) -> Decoded:
     """The pattern and problems of a token stream; never raises.
 
     ``restore`` (default): give the pattern what the tokens do not carry but its
-    panels determine -- GarmentCode's ``panel_order`` by placement
+    panels determine -- where GarmentCode starts each loop, for a tokenizer
+    that writes loops from their lowest vertex
+    (:class:`~aipparel.tokenizer.starts.LoopStarts`), GarmentCode's
+    ``panel_order`` by placement
     (:func:`~aipparel.pattern.placement.garmentcode_panel_order`), and the seam
     edge labels and ``right_wrong`` flags its panel names and stitches imply
     (:func:`~aipparel.pattern.names.restore_seams`). Without it, panels are in
-    token order and carry no edge labels or flags.
+    token order, loops as the tokens write them, and carry no edge labels or flags.
     """
     try:
         decoded = _decode(tok, ids, params)
@@ -117,7 +120,10 @@ def decode(tok, ids, params=None, restore: bool = True) -> Decoded:
     if not restore:
         return decoded
     try:
-        pattern = restore_seams(decoded.pattern)
+        pattern = decoded.pattern
+        if tok.starts is not None:  # loops written from their lowest vertex
+            pattern = tok.starts.restore(pattern)
+        pattern = restore_seams(pattern)
         pattern = pattern.replace(panel_order=tuple(garmentcode_panel_order(pattern.panels)))
         return Decoded(pattern, decoded.problems)
     except Exception as err:  # keep the decoded pattern, say what was not restored

@@ -119,6 +119,10 @@ class ModelConfig(_Section):
     image_encoder: str | None = "efficientnet-lite0"
     freeze_image_tower: bool = True
     image_size: int = Field(224, ge=32, le=1024)
+    # write each panel's loop from its lowest vertex and restore GarmentCode's
+    # start on decoding (aipparel.tokenizer.starts); the table is fitted on the
+    # training split when the tokenizer (fresh, or init_from's) has none
+    loop_starts: bool = False
 
 
 class OptimConfig(_Section):

@@ -314,3 +314,15 @@ class TrainingData:
         if self.text_encoder is not None and task in TEXT_FIELD:
             text_feats, text_mask = self.encoded_texts([self.text_of(task, s) for s in chosen])
         return Batch(task, tensors, examples, pixels, tuple(chosen), feats, text_feats, text_mask)
+
+
+def split_garments(shards: Sequence[str | os.PathLike], split: str, skip_flagged: bool):
+    """Every garment of ``split`` (each source and each edit's result) as a Pattern."""
+    for folder in shards:
+        flagged = (flagged_ids(folder) or set()) if skip_flagged else set()
+        for row in read_dataset(folder, split=split):
+            if row.id in flagged:
+                continue
+            yield from_spec(row.specification)
+            for edit in row.edits:
+                yield from_spec(edit["edited_specification"])

@@ -45,7 +45,7 @@ import torch
 import yaml
 
 from aipparel.train.config import TrainConfig
-from aipparel.train.data import TrainingData
+from aipparel.train.data import TrainingData, split_garments
 
 __all__ = ["TrainResult", "bf16_is_fast", "build_for", "deepspeed_config", "train"]
 
@@ -398,6 +398,18 @@ def train(
 
     set_seed(o.seed)
     model, tok = build_for(cfg)
+    if cfg.model.loop_starts and tok.starts is None:
+        from aipparel.tokenizer.starts import LoopStarts
+
+        tok.starts = LoopStarts.fit(
+            split_garments(cfg.data.shards, cfg.data.train_split, cfg.data.skip_flagged)
+        )
+        if acc.is_main_process:
+            print(
+                f"loop starts: {tok.starts.panels} training panels, {len(tok.starts.exact)} "
+                "shapes; loops are written from their lowest vertex",
+                flush=True,
+            )
     data = _data(cfg, model, tok, cfg.data.train_split, quiet=not acc.is_main_process)
     val = None
     if lg.val_batches > 0:

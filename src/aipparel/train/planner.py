@@ -39,7 +39,7 @@ from aipparel.model.planner import (
     target_arrays,
 )
 from aipparel.model.tasks import IMAGE_TASKS, TASKS
-from aipparel.train.data import TrainingData
+from aipparel.train.data import TrainingData, split_garments
 
 __all__ = [
     "PlannerData",
@@ -309,22 +309,6 @@ def train_planner(
 # --------------------------------------------------------------------------- stitch plans
 
 
-def _garments(shards: Sequence[str | os.PathLike], split: str, skip_flagged: bool):
-    """Every garment of ``split`` (each source and each edit's result) as a Pattern."""
-    from aipparel.data.check import flagged_ids
-    from aipparel.data.dataset import read_dataset
-    from aipparel.pattern.spec import from_spec
-
-    for folder in shards:
-        flagged = (flagged_ids(folder) or set()) if skip_flagged else set()
-        for row in read_dataset(folder, split=split):
-            if row.id in flagged:
-                continue
-            yield from_spec(row.specification)
-            for edit in row.edits:
-                yield from_spec(edit["edited_specification"])
-
-
 def score_stitch_plans(table, patterns) -> dict:
     """How well ``table`` sews the true plans of ``patterns``: the share of plans
     seen whole, and of ground-truth stitches reproduced (all plans, and plans
@@ -362,9 +346,18 @@ def count_stitches(
     split's garments (edit results included) into ``model_dir``; returns its
     scores on the validation split (:func:`score_stitch_plans`)."""
     from aipparel.model.stitches import StitchTable
+    from aipparel.tokenizer.starts import LoopStarts
 
     t0 = time.time()
-    table = StitchTable.count(_garments(shards, "train", skip_flagged=True))
+    # the table speaks of edges as the tokens number them: from each loop's
+    # lowest vertex when the model's tokenizer writes loops so
+    starts = LoopStarts.load(model_dir)
+
+    def garments(split: str, skip_flagged: bool):
+        for pattern in split_garments(shards, split, skip_flagged=skip_flagged):
+            yield pattern if starts is None else starts.canonical(pattern)
+
+    table = StitchTable.count(garments("train", True))
     path = table.save(model_dir)
     log(
         f"stitch table: {table.garments} training garments, {len(table.exact)} plans, "
@@ -373,11 +366,11 @@ def count_stitches(
     from aipparel.data.dataset import DatasetError
 
     try:
-        scores = score_stitch_plans(table, _garments(shards, "validation", skip_flagged=False))
+        scores = score_stitch_plans(table, garments("validation", False))
         scores["split"] = "validation"
     except DatasetError:  # no validation shards (a tiny build)
         log("stitch table: no validation split; the training split is scored instead")
-        scores = score_stitch_plans(table, _garments(shards, "train", skip_flagged=True))
+        scores = score_stitch_plans(table, garments("train", True))
         scores["split"] = "train"
     scores["seconds"] = round(time.time() - t0, 1)
     log(
