@@ -242,3 +242,30 @@ def test_a_run_can_start_from_a_saved_model(built, tmp_path) -> None:
     bad = cfg(built, tmp_path / "third", f"model.init_from={tmp_path}")
     with pytest.raises(ValueError, match="not a saved AIpparel model"):
         build_for(bad)
+
+
+def test_a_warm_start_fits_loop_starts_and_counts_its_stitch_table_again(built, tmp_path) -> None:
+    """A model trained before loop starts existed: warm-started with
+    ``model.loop_starts``, the run fits the table, saves it, and counts the
+    carried stitch table again in the tokens' new edge numbering."""
+    from aipparel.model import AIpparelModel
+    from aipparel.model.stitches import StitchTable, pattern_topology
+    from aipparel.tokenizer.starts import FILE_NAME
+    from aipparel.train.data import split_garments
+
+    first = train(cfg(built, tmp_path / "first", "optim.max_steps=1", "model.loop_starts=false"))
+    saved = first.out_dir / "final"
+    assert not (saved / FILE_NAME).exists()
+    garments = list(split_garments([built], "train", skip_flagged=True))
+    old = AIpparelModel.from_pretrained(saved)
+    old.stitch_table = StitchTable.count(garments)
+    old.save_pretrained(saved)
+    second = train(cfg(built, tmp_path / "second", "optim.max_steps=1", f"model.init_from={saved}"))
+    final = AIpparelModel.from_pretrained(second.out_dir / "final")
+    starts = final.tokenizer.starts
+    assert starts is not None and (second.out_dir / "final" / FILE_NAME).exists()
+    assert starts.panels == sum(len(g.panels) for g in garments)
+    want = StitchTable.count(starts.canonical(g) for g in garments)
+    for g in garments:
+        plan = pattern_topology(starts.canonical(g))[0]
+        assert final.stitch_table.stitches(plan) == want.stitches(plan)

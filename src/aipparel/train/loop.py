@@ -406,10 +406,24 @@ def train(
         )
         if acc.is_main_process:
             print(
-                f"loop starts: {tok.starts.panels} training panels, {len(tok.starts.exact)} "
-                "shapes; loops are written from their lowest vertex",
+                f"loop starts: {tok.starts.panels} training panels, {len(tok.starts.names)} "
+                f"panel names written from their lowest vertex ({len(tok.starts.exact)} shapes)",
                 flush=True,
             )
+        if getattr(model, "stitch_table", None) is not None:
+            # a carried stitch table numbers edges as the old tokens did: count it again
+            from aipparel.model.stitches import StitchTable
+
+            model.stitch_table = StitchTable.count(
+                tok.starts.canonical(p)
+                for p in split_garments(cfg.data.shards, cfg.data.train_split, cfg.data.skip_flagged)
+            )
+            if acc.is_main_process:
+                print(
+                    f"stitch table counted again in the new numbering: {model.stitch_table.garments} "
+                    f"garments, {len(model.stitch_table.exact)} plans",
+                    flush=True,
+                )
     data = _data(cfg, model, tok, cfg.data.train_split, quiet=not acc.is_main_process)
     val = None
     if lg.val_batches > 0:
