@@ -16,7 +16,7 @@ from aipparel.model.model import AIpparelModel
 from aipparel.model.pipeline import prepare
 from aipparel.model.stitches import StitchTable, pattern_topology
 from aipparel.pattern.geometry import panel_outline, panel_signed_area
-from aipparel.pattern.loops import lowest_vertex, reverse_panel, rotate_loops, rotate_panel
+from aipparel.pattern.loops import lowest_vertex, reloop_pattern, reverse_panel, rotate_panel
 from aipparel.pattern.spec import from_spec
 from aipparel.tokenizer import PatternTokenizer, build_text_tokenizer
 from aipparel.tokenizer.starts import FILE_NAME, LoopStarts
@@ -24,6 +24,11 @@ from aipparel.tokenizer.starts import FILE_NAME, LoopStarts
 
 def _loop(panel) -> np.ndarray:
     return np.asarray([panel.vertices[e.start] for e in panel.edges], dtype=float)
+
+
+def rotate_loops(pattern, starts: dict):
+    """Each named panel's loop begun at ``starts[name]``, stitches renumbered."""
+    return reloop_pattern(pattern, {name: (k, False) for name, k in starts.items()})
 
 
 def _stitch_points(pattern) -> set:

@@ -173,9 +173,3 @@ def reloop_pattern(pattern: Pattern, loops: dict[str, tuple[int, bool]]) -> Patt
 
     stitches = tuple(Stitch(side(s.a), side(s.b), s.right_wrong) for s in pattern.stitches)
     return replace(pattern, panels=panels, stitches=stitches)
-
-
-def rotate_loops(pattern: Pattern, starts: dict[str, int]) -> Pattern:
-    """``pattern`` with each named panel's loop begun at ``starts[name]``
-    (:func:`rotate_panel`), stitches renumbered."""
-    return reloop_pattern(pattern, {name: (k, False) for name, k in starts.items()})

@@ -18,6 +18,10 @@ rotation quaternion (x, y, z, w); edges carry their end point, Bezier controls
 (absolute, relative to vertex 0) and arc apex. All are normalised with
 :class:`~aipparel.tokenizer.stats.NormStats`.
 
+With a :class:`~aipparel.tokenizer.starts.LoopStarts` table (``starts``), the
+panels GarmentCode starts at different corners are written counter-clockwise
+from their lowest vertex, and decoding turns them back to GarmentCode's start.
+
 Panels come in a canonical order: the GarmentCodeData panel classes
 (:data:`PANEL_CLASSES`), then unknown names sorted. Stitches are numbered in token
 order of their first edge and stitch ``k`` gets tag ``perm[k]`` of a seeded random
