@@ -246,8 +246,9 @@ def test_a_run_can_start_from_a_saved_model(built, tmp_path) -> None:
 
 def test_a_warm_start_fits_loop_starts_and_counts_its_stitch_table_again(built, tmp_path) -> None:
     """A model trained before loop starts existed: warm-started with
-    ``model.loop_starts``, the run fits the table, saves it, and counts the
-    carried stitch table again in the tokens' new edge numbering."""
+    ``model.loop_starts``, the run fits the table, saves it, counts the carried
+    stitch table again in the tokens' new edge numbering, and carries the
+    planner's and keeper's reports along (without the table's stale figures)."""
     from aipparel.model import AIpparelModel
     from aipparel.model.stitches import StitchTable, pattern_topology
     from aipparel.tokenizer.starts import FILE_NAME
@@ -260,6 +261,8 @@ def test_a_warm_start_fits_loop_starts_and_counts_its_stitch_table_again(built, 
     old = AIpparelModel.from_pretrained(saved)
     old.stitch_table = StitchTable.count(garments)
     old.save_pretrained(saved)
+    (saved / "planner_report.json").write_text(json.dumps({"epochs": 3, "stitch_table": {"stitches": 50.0}}))
+    (saved / "keeper_report.json").write_text(json.dumps({"epochs": 2}))
     second = train(cfg(built, tmp_path / "second", "optim.max_steps=1", f"model.init_from={saved}"))
     final = AIpparelModel.from_pretrained(second.out_dir / "final")
     starts = final.tokenizer.starts
@@ -269,3 +272,7 @@ def test_a_warm_start_fits_loop_starts_and_counts_its_stitch_table_again(built, 
     for g in garments:
         plan = pattern_topology(starts.canonical(g))[0]
         assert final.stitch_table.stitches(plan) == want.stitches(plan)
+    # the carried parts' reports come along; the recounted table's old figures do not
+    done = second.out_dir / "final"
+    assert json.loads((done / "planner_report.json").read_text()) == {"epochs": 3}
+    assert json.loads((done / "keeper_report.json").read_text()) == {"epochs": 2}

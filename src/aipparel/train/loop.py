@@ -123,6 +123,24 @@ def build_for(cfg: TrainConfig):
     return AIpparelModel(backbone, tok, config), tok
 
 
+def _carry_reports(src: Path, dst: Path, stitches_recounted: bool) -> None:
+    """The planner's and keeper's reports of a warm start's model, beside the parts
+    the run carried along unchanged; the stitch table's figures are left out when
+    the run counted the table again."""
+    from aipparel.train.planner import KEEPER_REPORT, REPORT
+
+    for name in (REPORT, KEEPER_REPORT):
+        if not (src / name).exists() or (dst / name).exists():
+            continue
+        try:
+            report = json.loads((src / name).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        if stitches_recounted and isinstance(report, dict):
+            report.pop("stitch_table", None)
+        (dst / name).write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+
+
 def deepspeed_config(cfg: TrainConfig) -> dict | None:
     """The DeepSpeed JSON that ``cfg.deepspeed`` names, with this run's figures in
     place of ``"auto"``: the micro-batch (``optim.batch_size``), the accumulation
@@ -398,6 +416,7 @@ def train(
 
     set_seed(o.seed)
     model, tok = build_for(cfg)
+    recounted = False  # the carried stitch table counted again (its report is then stale)
     if cfg.model.loop_starts and tok.starts is None:
         from aipparel.tokenizer.starts import LoopStarts
 
@@ -418,6 +437,7 @@ def train(
                 tok.starts.canonical(p)
                 for p in split_garments(cfg.data.shards, cfg.data.train_split, cfg.data.skip_flagged)
             )
+            recounted = True
             if acc.is_main_process:
                 print(
                     f"stitch table counted again in the new numbering: {model.stitch_table.garments} "
@@ -582,5 +602,7 @@ def train(
 
         hf_logging.disable_progress_bar()
         acc.unwrap_model(model).save_pretrained(out / "final")
+        if cfg.model.init_from:
+            _carry_reports(Path(cfg.model.init_from), out / "final", recounted)
     acc.wait_for_everyone()
     return TrainResult(out, start, step, losses, interrupted)
