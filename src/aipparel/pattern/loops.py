@@ -44,15 +44,19 @@ def normalize_panel(panel: Panel) -> tuple[Panel, dict[int, int]]:
     order = _chain(panel)
     if order is None:
         return panel, {i: i for i in range(len(panel.edges))}
+    return _in_order(panel, order), {old: k for k, old in enumerate(order)}
+
+
+def _in_order(panel: Panel, order: list[int]) -> Panel:
+    """The panel's edges ``order[0], order[1], ...`` as a normalised loop: edge
+    ``k`` from vertex ``k`` (old edge ``order[k]``'s start) to ``k + 1``."""
     n = len(order)
-    new_vertices = tuple(panel.vertices[panel.edges[i].start] for i in order)
-    new_edges = tuple(
+    vertices = tuple(panel.vertices[panel.edges[i].start] for i in order)
+    edges = tuple(
         Edge(k, (k + 1) % n, panel.edges[i].curvature, panel.edges[i].label)
         for k, i in enumerate(order)
     )
-    return replace(panel, vertices=new_vertices, edges=new_edges), {
-        old: k for k, old in enumerate(order)
-    }
+    return replace(panel, vertices=vertices, edges=edges)
 
 
 def normalize_edge_loops(pattern: Pattern) -> Pattern:
@@ -128,13 +132,7 @@ def rotate_panel(panel: Panel, start: int) -> Panel:
     start %= n
     if start == 0:
         return panel
-    order = [(k + start) % n for k in range(n)]
-    vertices = tuple(panel.vertices[i] for i in order)
-    edges = tuple(
-        Edge(k, (k + 1) % n, panel.edges[i].curvature, panel.edges[i].label)
-        for k, i in enumerate(order)
-    )
-    return replace(panel, vertices=vertices, edges=edges)
+    return _in_order(panel, [(k + start) % n for k in range(n)])
 
 
 def reloop(panel: Panel, start: int, reverse: bool = False) -> tuple[Panel, list[int]]:

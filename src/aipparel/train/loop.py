@@ -420,9 +420,8 @@ def train(
     if cfg.model.loop_starts and tok.starts is None:
         from aipparel.tokenizer.starts import LoopStarts
 
-        tok.starts = LoopStarts.fit(
-            split_garments(cfg.data.shards, cfg.data.train_split, cfg.data.skip_flagged)
-        )
+        garments = list(split_garments(cfg.data.shards, cfg.data.train_split, cfg.data.skip_flagged))
+        tok.starts = LoopStarts.fit(garments)
         if acc.is_main_process:
             print(
                 f"loop starts: {tok.starts.panels} training panels, {len(tok.starts.names)} "
@@ -433,10 +432,7 @@ def train(
             # a carried stitch table numbers edges as the old tokens did: count it again
             from aipparel.model.stitches import StitchTable
 
-            model.stitch_table = StitchTable.count(
-                tok.starts.canonical(p)
-                for p in split_garments(cfg.data.shards, cfg.data.train_split, cfg.data.skip_flagged)
-            )
+            model.stitch_table = StitchTable.count(tok.starts.canonical(p) for p in garments)
             recounted = True
             if acc.is_main_process:
                 print(
