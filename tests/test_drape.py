@@ -214,7 +214,9 @@ def test_a_stitch_between_incompatible_edges_is_not_sound(skirt):
     )
     rep = drape(broken, settings=DrapeSettings(resolution=COARSE), device="cpu").report
     assert not rep.sound
-    assert any("seams open" in r or "overstretched" in r or "unstable" in r for r in rep.reasons)
+    # the seam may close by crumpling the cloth into the body instead
+    signs = ("seams open", "overstretched", "unstable", "inside the body")
+    assert any(sign in r for r in rep.reasons for sign in signs), rep.reasons
     assert not math.isnan(rep.seam_gap_max)
     del back
 

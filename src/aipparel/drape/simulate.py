@@ -71,12 +71,15 @@ class DrapeSettings:
     stretch_ke: float = 1.0e5
     bend_ke: float = 1.0e-4
     seam_ke: float = 1.0e5  # closing
-    seam_hold_ke: float = 3.0e5  # from the hand-over on
+    seam_hold_ke: float = 6.0e5  # from the hand-over on (3e5 left 1.0-1.1 cm gaps on tight fits)
     contact_ke: float = 1.0e6
     friction: float = 0.5
     particle_radius: float = 0.4  # cm
     contact_gap: float = 1.0  # cm, detection distance beyond the radius
     anchor_offset: float = 1.5  # cm outside the body for seams that cross it
+    reanchor_every: int = 20  # steps between looks for pairs caught round a limb (0: never)
+    reanchor_steps: int = 40  # such a pair is drawn to a new anchor over this, held as long again
+    max_reanchors: int = 4  # times a pair may be drawn round again
     hold_waist: bool = True  # the waistline held at the waist's height (GarmentCode's attachment)
     waist_ke: float = 1.0e5  # N/m per waistline vertex, vertically
     time_limit: float = 300.0  # s of wall-clock for the simulation
@@ -124,6 +127,7 @@ class DrapeReport:
     seam_pairs: int
     resolution: float
     worst_stitches: list[dict] = field(default_factory=list)
+    reanchored: int = 0  # seam pairs found caught either side of a limb and drawn round it again
     solver: str = "newton SolverVBD"
 
     def to_json(self) -> dict:
@@ -356,10 +360,11 @@ PARTS_OF_LABEL = {
 
 
 def _own_part_distance(mesh: GarmentMesh, pairs, body_m, body_faces, body_parts, part_names):
-    """For the seam ``pairs``: a function from (n, K, 3) points (m) to their distance
-    from the body surface of the parts the pair's two panels belong on (the nearer of
-    the two); 0 where a panel has no label the body knows. None without a segmented
-    body or panel labels."""
+    """For the seam ``pairs``: a function from (n, K, 3) points (m), and optionally
+    the indices of the n pairs they belong to (all of them in order by default), to
+    their distance from the body surface of the parts the pair's two panels belong
+    on (the nearer of the two); 0 where a panel has no label the body knows. None
+    without a segmented body or panel labels."""
     if body_parts is None or not any(mesh.labels):
         return None
     faces = np.asarray(body_faces, dtype=np.int64)
@@ -374,11 +379,13 @@ def _own_part_distance(mesh: GarmentMesh, pairs, body_m, body_faces, body_parts,
     panel_label = [mesh.labels[k] for k in mesh.panel_of_vertex]
     ends = [[panel_label[i] for i in pair] for pair in pairs]
 
-    def distance(points: np.ndarray) -> np.ndarray:
+    def distance(points: np.ndarray, which: np.ndarray | None = None) -> np.ndarray:
+        # ``which``: the indices into ``pairs`` of the rows of ``points`` (all by default)
         n, k = points.shape[:2]
+        own = ends if which is None else [ends[int(i)] for i in which]
         out = np.full((n, k), np.inf)
         for label, part in parts.items():
-            rows = [r for r in range(n) if label in ends[r]]
+            rows = [r for r in range(n) if label in own[r]]
             if rows:
                 nearest, _, _ = part.query(points[rows].reshape(-1, 3))
                 d = np.linalg.norm(nearest - points[rows].reshape(-1, 3), axis=1)
@@ -452,6 +459,81 @@ def _stretch(edges: np.ndarray, rest_length: np.ndarray, q_cm: np.ndarray) -> np
     return length / rest_length
 
 
+class _SeamSchedule:
+    """How each seam pair pulls, step by step: straight (its direct spring) or round
+    the body through its anchor (its two anchor springs), and the springs' rest
+    lengths, which shrink to zero over a ramp.
+
+    Spring layout: pair ``k``'s anchor springs are ``2k`` and ``2k + 1``, its direct
+    spring ``2n + k`` (``n`` pairs); any springs after those (the waist's) are left
+    as built. At the start the ``crossing`` pairs pull through their anchors until
+    ``hand_over``, and every seam spring's rest length shrinks from its built length
+    to zero over the first ``close_steps``.
+    """
+
+    def __init__(self, crossing, rest0, stiffness, close_steps: int, hand_over: int):
+        self.n = n = len(crossing)
+        self.stiffness = np.asarray(stiffness, dtype=np.float64).copy()
+        self.ramp_from = np.asarray(rest0, dtype=np.float64).copy()
+        self.t0 = np.zeros(len(self.ramp_from))
+        self.t1 = np.full(len(self.ramp_from), float(close_steps))
+        self.t1[3 * n :] = 0.0  # the waist springs: no ramp
+        self.anchored = np.asarray(crossing, dtype=bool).copy()
+        self.until = np.where(self.anchored, hand_over, -1)
+        self.times = np.zeros(n, dtype=np.int64)  # re-anchorings per pair
+        self.changed = False
+
+    def free(self) -> np.ndarray:
+        return ~self.anchored
+
+    def held_after(self, step: int) -> np.ndarray:
+        return self.anchored & (self.until > step)
+
+    def ramping(self, step: int) -> bool:
+        return bool((self.t1 >= step).any())
+
+    def rest_lengths(self, step: int) -> np.ndarray:
+        span = np.maximum(self.t1 - self.t0, 1.0)
+        share = np.clip((self.t1 - step) / span, 0.0, 1.0)
+        return (self.ramp_from * share).astype(np.float32)
+
+    def stiffness_array(self) -> np.ndarray:
+        self.changed = False
+        return self.stiffness.astype(np.float32)
+
+    def stiffen(self, ke: float) -> None:
+        """Every pair that pulls straight now pulls with ``ke``."""
+        free = np.flatnonzero(~self.anchored)
+        self.stiffness[2 * self.n + free] = ke
+        self.changed = True
+
+    def release(self, step: int, ke: float) -> None:
+        """Anchored pairs whose time is up pull straight, with ``ke``."""
+        due = np.flatnonzero(self.anchored & (self.until <= step))
+        if len(due):
+            self.anchored[due] = False
+            self.stiffness[2 * due] = self.stiffness[2 * due + 1] = 0.0
+            self.stiffness[2 * self.n + due] = ke
+            self.changed = True
+
+    def anchor(self, mask, reach, step: int, steps: int, ke: float) -> None:
+        """The pairs ``mask`` pull through their anchors (``reach`` (m, 2) the
+        distances of their two ends from it) with ``ke``, the rest lengths
+        shrinking over ``steps`` and held for as long again."""
+        k = np.flatnonzero(mask)
+        self.anchored[k] = True
+        self.until[k] = step + 2 * steps
+        self.times[k] += 1
+        for end in (0, 1):
+            spring = 2 * k + end
+            self.stiffness[spring] = ke
+            self.ramp_from[spring] = reach[:, end]
+            self.t0[spring], self.t1[spring] = step, step + steps
+        self.stiffness[2 * self.n + k] = 0.0
+        self.ramp_from[2 * self.n + k] = 0.0
+        self.changed = True
+
+
 def simulate(
     mesh: GarmentMesh,
     body_vertices_cm: np.ndarray,
@@ -482,29 +564,38 @@ def simulate(
     pairs = np.asarray(mesh.pairs, dtype=np.int64)
     n_v, n_p = len(v0), len(pairs)
 
-    # seams whose straight path would cross the body go around it, via an anchor
+    # seams whose straight path would cross the body go around it, via an anchor:
+    # every pair has an anchor particle (fixed, not simulated) and two springs to
+    # it, used by the pairs that cross the body now and by those found later with
+    # the body between their ends (see ``_Seams``)
     body = BodyQuery(body_m, body_faces)
     offset = s.anchor_offset * CM
+    own = (
+        _own_part_distance(mesh, pairs, body_m, body_faces, body_parts, part_names) if n_p else None
+    )
+
+    def anchors_for(mask: np.ndarray, pos: np.ndarray) -> np.ndarray:
+        """Anchors (m) for the pairs ``mask`` of the vertices at ``pos`` (m)."""
+        a, b = pos[pairs[mask, 0]], pos[pairs[mask, 1]]
+        nearest, _, normal = body.query(0.5 * (a + b))
+        rows = np.flatnonzero(mask)
+        return _anchor_points(
+            body,
+            a,
+            b,
+            mesh.stitch_of_pair[mask],
+            offset,
+            nearest + normal * offset,
+            own_distance=None if own is None else (lambda p: own(p, rows)),
+            prefer=_tube_sides(mesh, mask, pos)[mask],
+        )
+
     if n_p:
         a, b = v0[pairs[:, 0]], v0[pairs[:, 1]]
-        mid = 0.5 * (a + b)
         crossing = _crossing(body, a, b, offset)
-        anchors = mid.copy()
+        anchors = 0.5 * (a + b)
         if crossing.any():
-            nearest, _, normal = body.query(mid[crossing])
-            fallback = nearest + normal * offset
-            anchors[crossing] = _anchor_points(
-                body,
-                a[crossing],
-                b[crossing],
-                mesh.stitch_of_pair[crossing],
-                offset,
-                fallback,
-                own_distance=_own_part_distance(
-                    mesh, pairs[crossing], body_m, body_faces, body_parts, part_names
-                ),
-                prefer=_tube_sides(mesh, crossing, v0)[crossing],
-            )
+            anchors[crossing] = anchors_for(crossing, v0)
     else:
         crossing = np.zeros(0, dtype=bool)
         anchors = np.zeros((0, 3))
@@ -525,19 +616,18 @@ def simulate(
         edge_kd=0.0,
         particle_radius=s.particle_radius * CM,
     )
-    crossing_idx = np.flatnonzero(crossing)
     waist = np.asarray(mesh.waistline, dtype=np.int64) if s.hold_waist else np.zeros(0, int)
-    # fixed anchor particles (mass 0): one per crossing pair, then one per waist vertex
-    for k in crossing_idx:
+    # fixed anchor particles (mass 0): one per seam pair, then one per waist vertex
+    for k in range(n_p):
         b.add_particle(wp.vec3(*anchors[k]), wp.vec3(0.0, 0.0, 0.0), 0.0, radius=0.001)
     for i in waist:
         b.add_particle(wp.vec3(*v0[i]), wp.vec3(0.0, 0.0, 0.0), 0.0, radius=0.001)
-    waist_anchor = n_v + len(crossing_idx) + np.arange(len(waist))
-    # springs: [anchor springs (2 per crossing pair)] + [direct springs (1 per pair)]
-    # + [waist springs (1 per waist vertex)]
-    for a_idx, k in enumerate(crossing_idx):
+    waist_anchor = n_v + n_p + np.arange(len(waist))
+    # springs: [anchor springs (2 per pair: 2k, 2k + 1)] + [direct springs (1 per
+    # pair)] + [waist springs (1 per waist vertex)]; a pair pulls through one or the other
+    for k in range(n_p):
         for end in pairs[k]:
-            b.add_spring(int(end), n_v + a_idx, s.seam_ke, 0.0, control=0.0)
+            b.add_spring(int(end), n_v + k, s.seam_ke if crossing[k] else 0.0, 0.0, control=0.0)
     for k, (i, j) in enumerate(pairs):
         b.add_spring(int(i), int(j), 0.0 if crossing[k] else s.seam_ke, 0.0, control=0.0)
     for i, a_idx in zip(waist, waist_anchor, strict=True):
@@ -557,11 +647,18 @@ def simulate(
     model.soft_contact_ke = s.contact_ke
     model.soft_contact_kd = 0.0
     model.soft_contact_mu = s.friction
-    n_anchor_springs = 2 * len(crossing_idx)
-    n_seam_springs = n_anchor_springs + n_p
     springs = model.spring_count > 0  # a pattern without stitches has none
-    rest0 = model.spring_rest_length.numpy().copy() if springs else None
-    stiffness = model.spring_stiffness.numpy().copy() if springs else None
+    seams = (
+        _SeamSchedule(
+            crossing,
+            model.spring_rest_length.numpy(),
+            model.spring_stiffness.numpy(),
+            s.close_steps,
+            s.close_steps + s.hold_steps,
+        )
+        if springs
+        else None
+    )
     gravity = model.gravity.numpy().copy()
     model.gravity.assign(np.zeros_like(gravity))
 
@@ -589,13 +686,17 @@ def simulate(
     q_prev = v0
     step = 0
     speed_p99 = 0.0
+    reanchored = 0  # pairs drawn round the body again during the drape
+    seams_pending = False  # pairs still drawn through an anchor after the closing
     for step in range(1, total + 1):
-        if springs and step <= s.close_steps and (step % 5 == 0 or step == s.close_steps):
-            model.spring_rest_length.assign((rest0 * (1 - step / s.close_steps)).astype(np.float32))
-        if springs and step == closing:  # anchored pairs to direct springs; seams stiffened
-            stiffness[:n_anchor_springs] = 0.0
-            stiffness[n_anchor_springs:n_seam_springs] = s.seam_hold_ke
-            model.spring_stiffness.assign(stiffness.astype(np.float32))
+        if seams is not None and seams.ramping(step) and step % 5 == 0:
+            model.spring_rest_length.assign(seams.rest_lengths(step))
+        if seams is not None:
+            if step == closing:  # the seams stiffened for the rest of the drape
+                seams.stiffen(s.seam_hold_ke)
+            seams.release(step, s.seam_hold_ke if step >= closing else s.seam_ke)
+            if seams.changed:
+                model.spring_stiffness.assign(seams.stiffness_array())
         if step == closing + 1:
             model.gravity.assign(gravity)
         if len(waist):
@@ -620,10 +721,40 @@ def simulate(
             speed_p99 = float(
                 np.percentile(np.linalg.norm(q - q_prev, axis=1) / (10 * dt) / CM, 99)
             )
-            if step > closing + s.settle_min_steps:
+            if step > closing + s.settle_min_steps and not seams_pending:
                 if speed_p99 < s.rest_speed:
                     settled, stopped = True, "rest"
                     break
+            if (
+                seams is not None
+                and s.reanchor_every
+                and step >= s.close_steps
+                and step % s.reanchor_every == 0
+                and step + 2 * s.reanchor_steps <= total
+            ):
+                # pairs held apart by the body (their ends caught either side of a limb)
+                # are drawn round it through an anchor again, as at the start
+                gap = np.linalg.norm(q[pairs[:, 0]] - q[pairs[:, 1]], axis=1) / CM
+                caught = seams.free() & (gap > s.max_seam_gap) & (seams.times < s.max_reanchors)
+                if caught.any():
+                    caught[caught] = _crossing(body, q[pairs[caught, 0]], q[pairs[caught, 1]], 0.0)
+                if caught.any():
+                    points = anchors_for(caught, q)
+                    idx = n_v + np.flatnonzero(caught)
+                    for state in (state_0, state_1):
+                        moved = state.particle_q.numpy()
+                        moved[idx] = points
+                        state.particle_q.assign(moved)
+                    reach = np.linalg.norm(q[pairs[caught]] - points[:, None, :], axis=2)
+                    seams.anchor(
+                        caught,
+                        reach,
+                        step,
+                        s.reanchor_steps,
+                        s.seam_hold_ke if step >= closing else s.seam_ke,
+                    )
+                    reanchored += int(caught.sum())
+            seams_pending = seams is not None and seams.held_after(closing).any()
             q_prev = q
         if progress is not None and step % 25 == 0:
             phase = "closing seams" if step <= closing else "settling"
@@ -654,6 +785,7 @@ def simulate(
             elapsed,
             speed_p99,
             hip_girth,
+            reanchored,
         ),
         body_vertices=np.asarray(body_vertices_cm, dtype=float),
         body_faces=np.asarray(body_faces, dtype=np.int64),
@@ -661,7 +793,20 @@ def simulate(
 
 
 def _report(
-    mesh, q_m, body, edges, rest_len, s, stable, settled, stopped, steps, elapsed, speed, hip_girth
+    mesh,
+    q_m,
+    body,
+    edges,
+    rest_len,
+    s,
+    stable,
+    settled,
+    stopped,
+    steps,
+    elapsed,
+    speed,
+    hip_girth,
+    reanchored=0,
 ):
     finite = np.isfinite(q_m).all()
     stable = stable and finite
@@ -749,6 +894,7 @@ def _report(
         seam_pairs=len(pairs),
         resolution=mesh.resolution,
         worst_stitches=worst,
+        reanchored=int(reanchored),
     )
 
 
