@@ -500,3 +500,52 @@ def test_the_two_seams_of_a_sleeve_go_round_the_arm_on_opposite_sides():
     # torso panels are not tubes round a limb: no preference
     torso = replace(mesh, labels=("body", "body"))
     assert not _tube_sides(torso, crossing, torso.vertices * 0.01).any()
+
+
+def test_the_seam_schedule_pulls_each_pair_one_way_at_a_time():
+    from aipparel.drape.simulate import _SeamSchedule
+
+    # 3 pairs (the first crossing the body), 1 waist spring: 3 * 2 + 3 + 1 springs
+    crossing = np.array([True, False, False])
+    rest0 = np.array([0.1, 0.1, 0.2, 0.2, 0.3, 0.3, 0.5, 0.4, 0.6, 0.0])
+    ke = np.array([1e5, 1e5, 0, 0, 0, 0, 0, 1e5, 1e5, 1e5])
+    seams = _SeamSchedule(crossing, rest0, ke, close_steps=100, hand_over=150)
+    assert np.allclose(seams.rest_lengths(50), rest0 / 2)
+    assert np.allclose(seams.rest_lengths(100), 0) and not seams.ramping(101)
+    seams.stiffen(6e5)
+    seams.release(149, 6e5)
+    k = seams.stiffness_array()
+    assert k[0] == k[1] == 1e5 and k[6] == 0  # still round its anchor
+    assert k[7] == k[8] == 6e5 and k[9] == 1e5  # the others straight; the waist as built
+    seams.release(150, 6e5)
+    k = seams.stiffness_array()
+    assert k[0] == k[1] == 0 and k[6] == 6e5 and seams.free().all()
+    # the third pair caught round a limb at step 200: drawn to a new anchor over
+    # 40 steps from where its ends are, held as long again, then straight again
+    seams.anchor(np.array([False, False, True]), np.array([[0.05, 0.03]]), 200, 40, 6e5)
+    k = seams.stiffness_array()
+    assert k[4] == k[5] == 6e5 and k[8] == 0 and seams.times.tolist() == [0, 0, 1]
+    assert seams.ramping(220) and np.allclose(seams.rest_lengths(220)[4:6], [0.025, 0.015])
+    assert seams.held_after(250).tolist() == [False, False, True]
+    seams.release(279, 6e5)
+    assert not seams.free()[2]
+    seams.release(280, 6e5)
+    k = seams.stiffness_array()
+    assert seams.free().all() and k[4] == k[5] == 0 and k[8] == 6e5
+
+
+def test_a_cuff_caught_round_the_wrist_is_drawn_round_it_again():
+    from aipparel.drape import DrapeSettings, drape
+
+    # a cropped jacket (seed 0, garment 145) whose right cuff's corner, pulled
+    # straight, ends caught either side of the wrist (seams held at 3e5 N/m: the
+    # default 6e5 may pull it through the wrist instead, into the body)
+    garment = list(generate(145, 0))[144]
+    assert garment.id == "rand_801Y02OYU1"
+    off = DrapeSettings(reanchor_every=0, seam_hold_ke=3e5)
+    caught = drape(garment.pattern, settings=off, device="cpu").report
+    assert not caught.sound and caught.seam_gap_max > 3.0 and caught.reanchored == 0
+    assert caught.worst_stitches[0]["stitch"] == 6  # the cuff's underside seam
+    rep = drape(garment.pattern, settings=replace(off, reanchor_every=20), device="cpu").report
+    assert rep.reanchored > 0
+    assert rep.seam_gap_max < 1.5, rep.worst_stitches

@@ -19,6 +19,9 @@ this module schedules the engine and measures what it returns.
    through it to its front), so the cloth wraps around the body, not through it.
 2. *Holding* (``hold_steps``, still no gravity): the seams finish closing. At its
    end the anchored pairs are handed over to direct springs of zero length.
+   From the end of the ramp on, every ``reanchor_every`` steps, a pair still open
+   whose ends are caught either side of a limb (its straight path runs through
+   the body) is drawn round it through a fresh anchor again (``_SeamSchedule``).
 3. *Settling* (gravity on, ``settle_min_steps`` to ``settle_max_steps``): until
    the garment is at rest (the 99th percentile vertex speed under
    ``rest_speed``) or the step budget or ``time_limit`` is spent.

@@ -38,8 +38,8 @@ from torch import nn
 from torch.nn import functional as F
 
 from aipparel.tokenizer import vocab as V
-from aipparel.tokenizer.stats import EDGE_RANGE, QUANT_LEVELS, QUAT_RANGE
 from aipparel.tokenizer.starts import FILE_NAME as STARTS_FILE
+from aipparel.tokenizer.stats import EDGE_RANGE, QUANT_LEVELS, QUAT_RANGE
 
 CONFIG_NAME = "aipparel_config.json"
 HEADS_NAME = "aipparel_heads.safetensors"
