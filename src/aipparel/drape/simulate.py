@@ -462,6 +462,19 @@ def _stretch(edges: np.ndarray, rest_length: np.ndarray, q_cm: np.ndarray) -> np
     return length / rest_length
 
 
+#: where unused anchor particles wait (m): far from the body, so that the collision
+#: pipeline finds no contacts for them
+PARKED = np.array([0.0, 100.0, 0.0])
+
+
+def _move_particles(states, index: np.ndarray, points: np.ndarray) -> None:
+    """Put the (fixed) particles ``index`` at ``points`` (m) in every state."""
+    for state in states:
+        q = state.particle_q.numpy()
+        q[index] = points
+        state.particle_q.assign(q)
+
+
 class _SeamSchedule:
     """How each seam pair pulls, step by step: straight (its direct spring) or round
     the body through its anchor (its two anchor springs), and the springs' rest
@@ -510,14 +523,15 @@ class _SeamSchedule:
         self.stiffness[2 * self.n + free] = ke
         self.changed = True
 
-    def release(self, step: int, ke: float) -> None:
-        """Anchored pairs whose time is up pull straight, with ``ke``."""
+    def release(self, step: int, ke: float) -> np.ndarray:
+        """Anchored pairs whose time is up pull straight, with ``ke``; returns them."""
         due = np.flatnonzero(self.anchored & (self.until <= step))
         if len(due):
             self.anchored[due] = False
             self.stiffness[2 * due] = self.stiffness[2 * due + 1] = 0.0
             self.stiffness[2 * self.n + due] = ke
             self.changed = True
+        return due
 
     def anchor(self, mask, reach, step: int, steps: int, ke: float) -> None:
         """The pairs ``mask`` pull through their anchors (``reach`` (m, 2) the
@@ -596,7 +610,7 @@ def simulate(
     if n_p:
         a, b = v0[pairs[:, 0]], v0[pairs[:, 1]]
         crossing = _crossing(body, a, b, offset)
-        anchors = 0.5 * (a + b)
+        anchors = np.tile(PARKED, (n_p, 1))
         if crossing.any():
             anchors[crossing] = anchors_for(crossing, v0)
     else:
@@ -697,7 +711,9 @@ def simulate(
         if seams is not None:
             if step == closing:  # the seams stiffened for the rest of the drape
                 seams.stiffen(s.seam_hold_ke)
-            seams.release(step, s.seam_hold_ke if step >= closing else s.seam_ke)
+            done = seams.release(step, s.seam_hold_ke if step >= closing else s.seam_ke)
+            if len(done):
+                _move_particles((state_0, state_1), n_v + done, np.tile(PARKED, (len(done), 1)))
             if seams.changed:
                 model.spring_stiffness.assign(seams.stiffness_array())
         if step == closing + 1:
@@ -744,10 +760,7 @@ def simulate(
                 if caught.any():
                     points = anchors_for(caught, q)
                     idx = n_v + np.flatnonzero(caught)
-                    for state in (state_0, state_1):
-                        moved = state.particle_q.numpy()
-                        moved[idx] = points
-                        state.particle_q.assign(moved)
+                    _move_particles((state_0, state_1), idx, points)
                     reach = np.linalg.norm(q[pairs[caught]] - points[:, None, :], axis=2)
                     seams.anchor(
                         caught,
