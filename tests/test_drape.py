@@ -467,7 +467,9 @@ def test_a_waistline_looser_than_the_hips_is_reported(skirt):
     assert (
         mesh_garment(pattern, COARSE).waist_length > 1.3 * mesh_garment(skirt, COARSE).waist_length
     )
-    rep = drape(pattern, settings=DrapeSettings(resolution=COARSE), device="cpu").report
+    # the verdict compares the waistline with the hips, however long the drape runs
+    short = DrapeSettings(resolution=COARSE, close_steps=20, hold_steps=10, settle_max_steps=30)
+    rep = drape(pattern, settings=short, device="cpu").report
     assert not rep.sound and not rep.on_body
     assert any("looser than the body below it" in r for r in rep.reasons), rep.reasons
 

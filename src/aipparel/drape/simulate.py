@@ -37,7 +37,8 @@ Softer seams (1e3 to 1e4) leave gaps of 7 to 14 cm.
 vertex thrown away, no edge stretched past ``explode_stretch``), the seams are
 closed (largest gap at most ``max_seam_gap`` cm), the garment is out of the body
 (at most ``max_inside`` of its vertices inside), it stays on the body (it did not
-slide off: its median vertex height dropped at most ``max_drop`` cm), and the cloth is not
+slide off: the median height of its held waistline, or of all its vertices where
+nothing is held, dropped at most ``max_drop`` cm), and the cloth is not
 overstretched (the 99th percentile of edge stretch at most ``max_stretch``; the
 largest is reported too, a single sliver edge at a dart tip can reach 2 to 4).
 """
@@ -91,7 +92,7 @@ class DrapeSettings:
     max_inside: float = 0.005  # share of vertices
     max_stretch: float = 1.5  # 99th percentile of edge length / rest length
     explode_stretch: float = 3.0  # more than 1% of the edges past this: unstable
-    max_drop: float = 20.0  # cm: a garment whose median height drops more slid off
+    max_drop: float = 20.0  # cm: a garment (or its held waistline) dropping more slid off
 
     def __post_init__(self) -> None:
         for name in ("resolution", "dt", "density", "stretch_ke", "seam_ke", "contact_ke"):
@@ -837,7 +838,11 @@ def _report(
     else:
         inside = 1.0
     stretch = _stretch(edges, rest_len, q_cm)
-    drop = float(np.median(mesh.vertices[:, 1]) - np.median(q_cm[:, 1])) if finite else np.inf
+    # how far the garment came down: its held waistline where it has one (a wide
+    # skirt placed flat hangs lower than it was placed without sliding), else its
+    # median vertex
+    held = mesh.waistline if s.hold_waist and len(mesh.waistline) else slice(None)
+    drop = float(np.median(mesh.vertices[held, 1]) - np.median(q_cm[held, 1])) if finite else np.inf
     on_body = bool(drop <= s.max_drop)
     loose = None  # (waistline, hips) where a held waistline is looser than the hips
     if hip_girth and mesh.waist_length > hip_girth + 2 * np.pi * s.particle_radius:
