@@ -784,47 +784,20 @@ def simulate(
     hip_girth = 0.0  # a waistline held at the waist must not be looser than the hips
     if len(waist):
         hip_girth = _girth_below(body_vertices_cm, body_faces, float(v0[waist, 1].max() / CM))
-    elapsed = time.perf_counter() - t_start
+    run = (stable, settled, stopped, step, time.perf_counter() - t_start, speed_p99)
     return DrapeResult(
         mesh=mesh,
         positions=q / CM,
-        report=_report(
-            mesh,
-            q,
-            body,
-            edges,
-            rest_len,
-            s,
-            stable,
-            settled,
-            stopped,
-            step,
-            elapsed,
-            speed_p99,
-            hip_girth,
-            reanchored,
-        ),
+        report=_report(mesh, q, body, edges, rest_len, s, run, hip_girth, reanchored),
         body_vertices=np.asarray(body_vertices_cm, dtype=float),
         body_faces=np.asarray(body_faces, dtype=np.int64),
     )
 
 
-def _report(
-    mesh,
-    q_m,
-    body,
-    edges,
-    rest_len,
-    s,
-    stable,
-    settled,
-    stopped,
-    steps,
-    elapsed,
-    speed,
-    hip_girth,
-    reanchored=0,
-):
+def _report(mesh, q_m, body, edges, rest_len, s, run, hip_girth, reanchored=0):
+    """The report on the settled positions ``q_m`` (m); ``run``: (stable, settled,
+    stopped, steps, elapsed s, 99th percentile speed cm/s) of the simulation."""
+    stable, settled, stopped, steps, elapsed, speed = run
     finite = np.isfinite(q_m).all()
     stable = stable and finite
     q_cm = q_m / CM if finite else np.nan_to_num(q_m / CM)
