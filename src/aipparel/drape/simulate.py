@@ -131,7 +131,7 @@ class DrapeReport:
     seam_pairs: int
     resolution: float
     worst_stitches: list[dict] = field(default_factory=list)
-    reanchored: int = 0  # seam pairs found caught either side of a limb and drawn round it again
+    reanchored: int = 0  # times a seam pair caught round a limb was drawn round it again
     solver: str = "newton SolverVBD"
 
     def to_json(self) -> dict:
@@ -585,7 +585,7 @@ def simulate(
     # seams whose straight path would cross the body go around it, via an anchor:
     # every pair has an anchor particle (fixed, not simulated) and two springs to
     # it, used by the pairs that cross the body now and by those found later with
-    # the body between their ends (see ``_Seams``)
+    # the body between their ends (see ``_SeamSchedule``)
     body = BodyQuery(body_m, body_faces)
     offset = s.anchor_offset * CM
     own = (
@@ -704,7 +704,7 @@ def simulate(
     q_prev = v0
     step = 0
     speed_p99 = 0.0
-    reanchored = 0  # pairs drawn round the body again during the drape
+    reanchored = 0  # times a pair was drawn round the body again during the drape
     seams_pending = False  # pairs still drawn through an anchor after the closing
     for step in range(1, total + 1):
         if seams is not None and seams.ramping(step) and step % 5 == 0:
