@@ -89,7 +89,7 @@ def tiny_model_dir(tmp_path_factory) -> Path:
 #: modules `make test-fast` leaves out (the slowest: training, the model and its
 #: harness, the web app, exports, dataset builds, drapes, the fuzzer); `make test` runs all
 SLOW_MODULES = {
-    "test_app", "test_dataset", "test_drape", "test_edits", "test_evaluate_model", "test_export",
+    "test_app", "test_dataset", "test_designer", "test_drape", "test_edits", "test_evaluate_model", "test_export",
     "test_fuzz", "test_gcd", "test_model", "test_planner", "test_tokenize_cli",
     "test_tokenizer_robustness", "test_train", "test_train_data",
 }  # fmt: skip

@@ -1084,7 +1084,9 @@ def train_planner_command(
         "--only",
         help="stitches: only count the stitch table (which edges a plan sews "
         "together); keeper: only train the edit keeper (which source panels an "
-        "edit leaves alone); the rest is left as it is",
+        "edit leaves alone); designer: only train the garment designer (design "
+        "parameters from a picture or a text, built into a pattern); the rest is "
+        "left as it is",
     ),
 ) -> None:
     """Train MODEL's garment planner (which panels, how many edges each) on the
@@ -1101,8 +1103,8 @@ def train_planner_command(
             _fail(f"--data: {folder} is not a built dataset (no data/ folder)")
     if epochs < 1 or batch_size < 1 or lr <= 0:
         _fail("--epochs and --batch-size must be >= 1 and --lr > 0")
-    if only not in (None, "stitches", "keeper"):
-        _fail(f"--only: {only!r} is not one of stitches, keeper")
+    if only not in (None, "stitches", "keeper", "designer"):
+        _fail(f"--only: {only!r} is not one of stitches, keeper, designer")
     from aipparel.train.planner import (
         KEEPER_REPORT,
         REPORT,
@@ -1129,6 +1131,49 @@ def train_planner_command(
     if only == "keeper":
         _quiet_transformers()
         keeper()
+        return
+    if only == "designer":
+        from aipparel.train.designer import REPORT as DESIGNER_REPORT
+        from aipparel.train.designer import train_design_edits, train_designer
+
+        _quiet_transformers()
+        try:
+            r = train_designer(
+                model,
+                data,
+                epochs=epochs,
+                batch_size=batch_size,
+                lr=lr,
+                seed=seed,
+                log=lambda m: typer.echo(m, err=True),
+            )
+        except ValueError as err:
+            _fail(f"train-planner: {err}")
+        built = ", ".join(f"{t} {v.get('built', 0)}%" for t, v in r["validation"].items())
+        typer.echo(
+            f"garment designer saved in {model} ({r['parameters']:,} parameters, "
+            f"{r['seconds']:.0f} s); validation designs built into valid patterns: {built}; "
+            f"report {model / DESIGNER_REPORT}"
+        )
+        try:
+            e = train_design_edits(
+                model,
+                data,
+                epochs=epochs,
+                batch_size=batch_size,
+                lr=lr,
+                seed=seed,
+                log=lambda m: typer.echo(m, err=True),
+            )
+        except ValueError as err:
+            typer.echo(f"no design reader and editor: {err}", err=True)
+            return
+        rv, ev = e["reader"]["validation"], e["editor"]["validation"]
+        typer.echo(
+            f"design reader and editor saved in {model} ({e['seconds']:.0f} s); validation: "
+            f"reader {rv['discrete']}% of options, numeric error {rv['numeric_mae']}; editor "
+            f"{ev['discrete']}% of options, numeric error {ev['numeric_mae']}"
+        )
         return
     if only == "stitches":
         scores = recount_stitches(model, data, log=lambda m: typer.echo(m, err=True))

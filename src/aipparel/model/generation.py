@@ -356,6 +356,7 @@ def generate(
     stitch_plans=True,
     feed_forced=True,
     keep=True,
+    design=True,
 ):
     """See :meth:`AIpparelModel.generate`. ``stop_on_repeat`` (constrained
     decoding only): when the model finishes the name of a new panel with a name
@@ -417,6 +418,40 @@ def generate(
     encoder_features = None
     if pixel_values is not None and getattr(model, "vision", None) is not None:
         encoder_features = model.vision(pixel_values.to(device))
+    if design and (
+        getattr(model, "designer", None) is not None
+        or getattr(model, "design_editor", None) is not None
+    ):
+        from aipparel.model.designer import designed
+
+        built = designed(
+            model, prompts, encoder_features, text_features, text_mask, temperature, seed or 0
+        )
+        rest = [i for i, p in enumerate(built) if p is None]
+        if len(rest) < b:
+            results = [None if p is None else Generated(p, [], "(designed)") for p in built]
+            if rest:
+                more = generate(
+                    model,
+                    [prompts[i] for i in rest],
+                    max_new_tokens,
+                    temperature,
+                    top_p,
+                    constrained,
+                    seed,
+                    None if pixel_values is None else pixel_values[rest],
+                    use_cache,
+                    None if texts is None else [texts[i] for i in rest],
+                    stop_on_repeat,
+                    plans if plans is None or isinstance(plans, str) else [plans[i] for i in rest],
+                    stitch_plans,
+                    feed_forced,
+                    keep,
+                    design=False,
+                )
+                for i, g in zip(rest, more, strict=True):
+                    results[i] = g
+            return results
     if isinstance(plans, str):
         plans = plans_for(model, prompts, encoder_features, text_features, text_mask)
     followers = None

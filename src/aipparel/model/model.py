@@ -171,6 +171,9 @@ class AIpparelModel(nn.Module):
         self.planner = None  # the garment planner (aipparel.model.planner), where one is saved
         self.stitch_table = None  # its stitch plans (aipparel.model.stitches), where saved
         self.keeper = None  # the edit keeper (aipparel.model.keeper), where saved
+        self.designer = None  # the garment designer (aipparel.model.designer), where saved
+        self.design_reader = None  # an edit source's design (aipparel.model.designer)
+        self.design_editor = None  # an edit's result design (aipparel.model.designer)
         self.text_projector = None
         self.text_token_id = None
         if self.config.text_encoder is not None:
@@ -426,6 +429,7 @@ class AIpparelModel(nn.Module):
         stitch_plans: bool = True,
         feed_forced: bool = True,
         keep: bool = True,
+        design: bool = True,
     ) -> list:
         """Patterns for a batch of prompts (``prompts.Example`` values built by
         ``build_prompt``). Greedy when ``temperature`` is 0, else temperature / top-p
@@ -440,7 +444,10 @@ class AIpparelModel(nn.Module):
         tokens the plan leaves no choice about go in with the token before them
         (same result, about half the steps). ``keep``: an edit's panels that this
         model's edit keeper (:mod:`aipparel.model.keeper`) keeps are copied from
-        the source."""
+        the source. ``design``: a garment made from nothing (no edit) is the one
+        this model's garment designer (:mod:`aipparel.model.designer`) builds,
+        where it has one and the design builds into a valid pattern; the decoder
+        writes the others."""
         from aipparel.model.generation import generate
 
         return generate(
@@ -459,6 +466,7 @@ class AIpparelModel(nn.Module):
             stitch_plans,
             feed_forced,
             keep,
+            design,
         )
 
     # ------------------------------------------------------------------ save / load
@@ -496,6 +504,9 @@ class AIpparelModel(nn.Module):
             self.stitch_table.save(path)
         if getattr(self, "keeper", None) is not None:
             self.keeper.save(path)
+        for part in ("designer", "design_reader", "design_editor"):
+            if getattr(self, part, None) is not None:
+                getattr(self, part).save(path)
         cfg = asdict(self.config)
         cfg["stitch_seed"] = self.tokenizer.stitch_seed
         (path / CONFIG_NAME).write_text(json.dumps(cfg, indent=2) + "\n")
@@ -553,6 +564,17 @@ class AIpparelModel(nn.Module):
         if keeper is not None:
             keeper.requires_grad_(False)
             model.keeper = keeper
+        from aipparel.model.designer import DesignEditor, Designer, DesignReader
+
+        for part, cls in (
+            ("designer", Designer),
+            ("design_reader", DesignReader),
+            ("design_editor", DesignEditor),
+        ):
+            net = cls.load(path)
+            if net is not None:
+                net.requires_grad_(False)
+                setattr(model, part, net)
         model.eval()
         return model
 

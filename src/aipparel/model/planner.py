@@ -154,7 +154,7 @@ class Planner(nn.Module):
 
 
 def save_net(net: nn.Module, folder, weights: str, config_name: str) -> None:
-    """Save a small network with a dataclass ``config`` (its ``classes`` a tuple)
+    """Save a small network with a dataclass ``config`` (its ``classes``, if any, a tuple)
     as ``weights`` (safetensors, written atomically) and ``config_name`` (JSON)."""
     from safetensors.torch import save_file
 
@@ -165,7 +165,8 @@ def save_net(net: nn.Module, folder, weights: str, config_name: str) -> None:
     save_file(state, str(tmp))
     os.replace(tmp, folder / weights)
     cfg = asdict(net.config)
-    cfg["classes"] = list(cfg["classes"])
+    if "classes" in cfg:
+        cfg["classes"] = list(cfg["classes"])
     (folder / config_name).write_text(json.dumps(cfg, indent=2) + "\n", encoding="utf-8")
 
 
@@ -177,7 +178,8 @@ def load_net(cls, config_cls, folder, weights: str, config_name: str):
     if not (folder / weights).exists():
         return None
     raw = json.loads((folder / config_name).read_text(encoding="utf-8"))
-    raw["classes"] = tuple(raw["classes"])
+    if "classes" in raw:
+        raw["classes"] = tuple(raw["classes"])
     net = cls(config_cls(**raw))
     net.load_state_dict(load_file(str(folder / weights)))
     net.eval()

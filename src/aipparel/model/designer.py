@@ -1,0 +1,584 @@
+"""The garment designer: GarmentCode design parameters read from the same frozen
+features the planner reads, built into a pattern by the garment builder.
+
+Why: the small decoder writes the right panels for most pictures, but its
+outlines are rough. 38 to 43% of its outputs on the test split had an edge
+crossing another inside a panel (mostly at darts and skirt hems), which no
+sewing or simulation survives. Every garment of the training data is a point of
+GarmentCode's design space (122 parameters: the garment's parts, its collar,
+sleeves, skirt and their measures), and the builder (:func:`aipparel.garments.build`)
+turns any accepted point into a pattern whose panels, seams and darts are drawn
+by construction. Which point a picture or a sentence shows is a small
+regression and classification that a network learns in minutes from the cached
+encoder features.
+
+The codec (:class:`DesignCodec`): every discrete parameter (``select``,
+``select_null``, ``bool``) is a classification over its options; every numeric
+one (``float``, ``int``) a value in [0, 1] across its range (an ``int`` rounded
+back). The network (:class:`Designer`) reads the planner's inputs (the picture's
+4 x 4 grid, the text's pooled token states; :func:`aipparel.model.planner.plan_inputs`)
+and gives per discrete parameter its option logits and per numeric one its
+value. :func:`designs` turns those into design dicts, most likely option first.
+
+A point the builder refuses, or whose pattern does not validate, is not the
+answer: :func:`build_design` tries the next options of the least certain
+discrete parameters and numeric values drawn toward the middle of their ranges,
+and says where none of those builds either (the caller then falls back to the
+decoder).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from aipparel.garments import DesignSpace
+from aipparel.garments.design import same_value
+
+__all__ = [
+    "DESIGNER_CONFIG",
+    "DESIGNER_WEIGHTS",
+    "DesignCodec",
+    "Designer",
+    "DesignerConfig",
+    "build_design",
+]
+
+DESIGNER_WEIGHTS = "designer.safetensors"
+DESIGNER_CONFIG = "designer.json"
+
+
+class DesignCodec:
+    """Design dicts <-> arrays: per discrete parameter an option index, per numeric
+    one a value in [0, 1] across its range (the space's parameter order)."""
+
+    def __init__(self, space: DesignSpace | None = None):
+        self.space = space or DesignSpace.default()
+        self.discrete = [p for p in self.space if not p.numeric]
+        self.numeric = [p for p in self.space if p.numeric]
+        self.sizes = [len(p.options) for p in self.discrete]
+        self.offsets = np.concatenate([[0], np.cumsum(self.sizes)]).astype(int)
+
+    @property
+    def n_logits(self) -> int:
+        return int(self.offsets[-1])
+
+    def encode(self, design) -> tuple[np.ndarray, np.ndarray]:
+        """(option index per discrete parameter, value in [0, 1] per numeric one)."""
+        flat = self.space.to_flat(design, complete=True)
+        cats = np.array(
+            [
+                next(k for k, o in enumerate(p.options) if same_value(o, flat[p.path]))
+                for p in self.discrete
+            ],
+            dtype=np.int64,
+        )
+        nums = np.array(
+            [
+                (float(flat[p.path]) - p.range[0]) / max(p.range[1] - p.range[0], 1e-12)
+                for p in self.numeric
+            ],
+            dtype=np.float64,
+        )
+        return cats, np.clip(nums, 0.0, 1.0)
+
+    def decode(self, cats: np.ndarray, nums: np.ndarray) -> dict:
+        """The design (values form) of option indices ``cats`` and values ``nums``."""
+        flat = {}
+        for p, k in zip(self.discrete, cats, strict=True):
+            flat[p.path] = p.options[int(k)]
+        for p, u in zip(self.numeric, nums, strict=True):
+            lo, hi = p.range
+            v = lo + float(np.clip(u, 0.0, 1.0)) * (hi - lo)
+            flat[p.path] = int(round(v)) if p.type == "int" else float(v)
+        return self.space.nest(flat)
+
+    def split_logits(self, logits: np.ndarray) -> list[np.ndarray]:
+        """(..., n_logits) -> per discrete parameter its (..., options) logits."""
+        o = self.offsets
+        return [logits[..., o[i] : o[i + 1]] for i in range(len(self.discrete))]
+
+
+@dataclass
+class DesignerConfig:
+    image_cells: int = 16
+    image_dim: int = 1280
+    text_dim: int = 384
+    n_classes: int = 75  # the planner's rest vector carries per class presence and edges
+    cell_dim: int = 64
+    hidden: int = 768
+    dropout: float = 0.1
+    n_logits: int = 0
+    n_numeric: int = 0
+
+    @property
+    def in_dim(self) -> int:
+        return self.image_cells * self.cell_dim + 2 * self.text_dim + 2 * self.n_classes + 3
+
+
+class Designer(nn.Module):
+    """The network: the planner's inputs -> (option logits, numeric values in [0, 1])."""
+
+    def __init__(self, config: DesignerConfig | None = None):
+        super().__init__()
+        if config is None:
+            codec = DesignCodec()
+            config = DesignerConfig(n_logits=codec.n_logits, n_numeric=len(codec.numeric))
+        self.config = c = config
+        self.codec = DesignCodec()
+        if (self.codec.n_logits, len(self.codec.numeric)) != (c.n_logits, c.n_numeric):
+            raise ValueError(
+                f"designer: made for {c.n_logits} option logits and {c.n_numeric} numeric "
+                f"parameters, the design space has {self.codec.n_logits} and "
+                f"{len(self.codec.numeric)}"
+            )
+        self.cell = nn.Linear(c.image_dim, c.cell_dim)
+        self.body = nn.Sequential(
+            nn.Linear(c.in_dim, c.hidden),
+            nn.GELU(),
+            nn.Dropout(c.dropout),
+            nn.Linear(c.hidden, c.hidden),
+            nn.GELU(),
+            nn.Dropout(c.dropout),
+        )
+        self.logits = nn.Linear(c.hidden, c.n_logits)
+        self.values = nn.Linear(c.hidden, c.n_numeric)
+
+    def forward(self, image: torch.Tensor, rest: torch.Tensor):
+        """``image`` (B, cells, image_dim), ``rest`` the planner's rest vector:
+        (option logits (B, n_logits), numeric values (B, n_numeric) in [0, 1])."""
+        x = torch.cat([self.cell(image).flatten(1), rest], dim=-1)
+        h = self.body(x)
+        return self.logits(h), torch.sigmoid(self.values(h))
+
+    def loss(self, image, rest, cats: torch.Tensor, nums: torch.Tensor, numeric_weight=4.0):
+        """Mean cross-entropy over the discrete parameters plus ``numeric_weight``
+        times the mean absolute error of the numeric ones."""
+        logits, values = self(image, rest)
+        o = self.codec.offsets
+        ce = sum(
+            nn.functional.cross_entropy(logits[:, o[i] : o[i + 1]], cats[:, i])
+            for i in range(len(self.codec.discrete))
+        ) / len(self.codec.discrete)
+        return ce + numeric_weight * (values - nums).abs().mean()
+
+    @torch.no_grad()
+    def predict(self, image: torch.Tensor, rest: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
+        """(option probabilities (B, n_logits), per parameter softmaxed; values (B, n_numeric))."""
+        was = self.training
+        self.eval()
+        logits, values = self(image, rest)
+        self.train(was)
+        o = self.codec.offsets
+        probs = torch.cat(
+            [logits[:, o[i] : o[i + 1]].softmax(-1) for i in range(len(self.codec.discrete))],
+            dim=-1,
+        )
+        return probs.numpy(), values.numpy()
+
+    # ------------------------------------------------------------------ save / load
+    def save(self, folder: str | os.PathLike) -> None:
+        from aipparel.model.planner import save_net
+
+        save_net(self, folder, DESIGNER_WEIGHTS, DESIGNER_CONFIG)
+
+    @classmethod
+    def load(cls, folder: str | os.PathLike) -> Designer | None:
+        """The designer saved in ``folder``, or None where there is none."""
+        from aipparel.model.planner import load_net
+
+        return load_net(cls, DesignerConfig, folder, DESIGNER_WEIGHTS, DESIGNER_CONFIG)
+
+
+def _candidates(codec: DesignCodec, probs: np.ndarray, values: np.ndarray, n: int):
+    """Up to ``n`` (option indices, values) to try, the most likely first: then the
+    second option of the least certain discrete parameters, one at a time, and the
+    numeric values drawn a third and two thirds of the way to their ranges' middle."""
+    parts = codec.split_logits(probs)
+    best = np.array([int(p.argmax()) for p in parts])
+    yield best, values
+    margin = []
+    for i, p in enumerate(parts):
+        if len(p) > 1:
+            top = np.sort(p)[::-1]
+            margin.append((top[0] - top[1], i))
+    margin.sort()
+    tried = 1
+    for pull in (1 / 3, 2 / 3):
+        yield best, values + pull * (0.5 - values)
+        tried += 1
+    for _, i in margin:
+        if tried >= n:
+            return
+        alt = best.copy()
+        alt[i] = int(np.argsort(parts[i])[::-1][1])
+        yield alt, values
+        tried += 1
+
+
+def build_design(codec: DesignCodec, probs: np.ndarray, values: np.ndarray, tries: int = 8):
+    """(design, pattern, tries used) of the first candidate (:func:`_candidates`)
+    that the builder builds and that validates; (None, None, tries) where none does."""
+    from aipparel.garments import GarmentError, build
+    from aipparel.pattern.validate import is_valid, validate
+
+    used = 0
+    for cats, nums in _candidates(codec, probs, values, tries):
+        used += 1
+        design = codec.decode(cats, nums)
+        try:
+            pattern = build(design)
+        except GarmentError:
+            continue
+        if pattern.panels and is_valid(validate(pattern, warnings=False)):
+            return design, pattern, used
+        if used >= tries:
+            break
+    return None, None, used
+
+
+def _sampled(codec: DesignCodec, probs, values, temperature: float, rng: np.random.Generator):
+    """``probs`` and ``values`` with each discrete parameter's option drawn (at
+    ``temperature``) and made certain, and the numeric values moved by a little
+    noise (a twentieth of their range at temperature 1)."""
+    probs = probs.copy()
+    o = codec.offsets
+    for i in range(len(codec.discrete)):
+        p = np.clip(probs[o[i] : o[i + 1]], 1e-12, None) ** (1.0 / temperature)
+        k = int(rng.choice(len(p), p=p / p.sum()))
+        probs[o[i] : o[i + 1]] = 0.0
+        probs[o[i] + k] = 1.0
+    noisy = values + rng.normal(0.0, 0.05 * temperature, size=values.shape)
+    return probs, np.clip(noisy, 0.0, 1.0).astype(np.float32)
+
+
+def designed(model, prompts, encoder_features, text_features, text_mask, temperature=0.0, seed=0):
+    """Per prompt the pattern the model's designer builds, or None: where the model
+    has no designer (for an edit: no design reader and editor), or where no
+    candidate builds into a valid pattern.
+
+    An edit's source is read back from its prompt's tokens, its design read from
+    its panels (:class:`DesignReader`), changed as the instruction says
+    (:class:`DesignEditor`) and built; the panels the model's edit keeper says the
+    instruction leaves alone, and that the result has with the same edge count,
+    are then the source's own."""
+    from aipparel.model.planner import plan_inputs, pooled_text
+
+    designer = getattr(model, "designer", None)
+    reader = getattr(model, "design_reader", None)
+    editor = getattr(model, "design_editor", None)
+    out = [None] * len(prompts)
+    rng = np.random.default_rng(seed)
+
+    def pooled(i):
+        if text_features is None or prompts[i].text_positions is None:
+            return None
+        return pooled_text(text_features[i][text_mask[i]].float().cpu().numpy())
+
+    def build(codec, probs, values, i):
+        if temperature > 0:
+            probs, values = _sampled(codec, probs, values, temperature, rng)
+        return build_design(codec, probs, values)[1]
+
+    rows, imgs, rests, edits = [], [], [], []
+    for i, p in enumerate(prompts):
+        if p.source_span is not None:
+            if reader is not None and editor is not None and pooled(i) is not None:
+                edits.append(i)
+            continue
+        if designer is None:
+            continue
+        image = None
+        if encoder_features is not None and len(p.image_positions):
+            image = encoder_features[i].float().cpu().numpy()
+        text = pooled(i)
+        if image is None and text is None:
+            continue
+        img, rest = plan_inputs(designer.config, image, text, None)
+        rows.append(i)
+        imgs.append(img)
+        rests.append(rest)
+    if rows:
+        probs, values = designer.predict(
+            torch.from_numpy(np.stack(imgs)), torch.from_numpy(np.stack(rests))
+        )
+        for k, i in enumerate(rows):
+            out[i] = build(designer.codec, probs[k], values[k], i)
+    if edits:
+        tok = model.tokenizer
+        sources = []
+        for i in edits:
+            a, b = prompts[i].source_span
+            ids = np.asarray(prompts[i].input_ids)[a:b]
+            sources.append(tok.decode(ids, np.asarray(prompts[i].params)[a:b]).pattern)
+        feats = np.stack([pattern_features(src) for src in sources])
+        probs, values = reader.predict(torch.from_numpy(feats))
+        codes = np.stack(
+            [source_codes(reader.codec, probs[k], values[k]) for k in range(len(edits))]
+        )
+        texts = np.stack([pooled(i) for i in edits]).astype(np.float32)
+        probs, values = editor.predict(torch.from_numpy(texts), torch.from_numpy(codes))
+        kept = _kept(model, texts, sources)
+        for k, i in enumerate(edits):
+            pattern = build(editor.codec, probs[k], values[k], i)
+            if pattern is not None and kept is not None:
+                pattern = _with_source_panels(pattern, sources[k], kept[k])
+            out[i] = pattern
+    return out
+
+
+def _kept(model, texts: np.ndarray, sources) -> list[set[str]] | None:
+    """Per edit the panel names the model's edit keeper keeps (None: no keeper)."""
+    keeper = getattr(model, "keeper", None)
+    if keeper is None:
+        return None
+    from aipparel.model.keeper import keeper_input
+    from aipparel.model.planner import pattern_items
+
+    xs = [
+        keeper_input(keeper.config, t, pattern_items(s))
+        for t, s in zip(texts, sources, strict=True)
+    ]
+    return keeper.keep(torch.from_numpy(np.stack(xs)))
+
+
+def _with_source_panels(pattern, source, names: set[str]):
+    """``pattern`` with each panel in ``names`` that ``source`` has with the same
+    edge count replaced by the source's; still valid (each panel is valid, and a
+    stitch refers to an edge index both have), else ``pattern`` as it was."""
+    from aipparel.pattern.validate import is_valid, validate
+
+    panels = dict(pattern.panels)
+    swapped = False
+    for name in names:
+        mine, theirs = panels.get(name), source.panels.get(name)
+        if mine is not None and theirs is not None and len(mine.edges) == len(theirs.edges):
+            panels[name] = theirs
+            swapped = True
+    if not swapped:
+        return pattern
+    mixed = pattern.replace(panels=panels)
+    return mixed if is_valid(validate(mixed, warnings=False)) else pattern
+
+
+# --------------------------------------------------------------------------- edits
+
+#: per panel class: present, edges / 16, where its outline's lowest point is in
+#: the world / 100 (3), its rotation's first two columns (6: Euler angles have
+#: more than one spelling), width and height / 100, perimeter /
+#: 300, area / 5,000, and the outline at 16 points evenly spaced along it from
+#: that point, counter-clockwise, relative to it, / 100 (32). None of it depends
+#: on which vertex a loop starts at or where a panel's own origin lies.
+OUTLINE_POINTS = 16
+PANEL_FEATURES = 15 + 2 * OUTLINE_POINTS
+
+
+def _outline_points(outline: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(``n`` points evenly spaced along a closed outline, from its leftmost point of
+    those within 5 mm of its lowest, counter-clockwise, relative to that point; that point): the
+    same whatever vertex the panel's loop starts at or which way it runs."""
+    pts = np.asarray(outline, dtype=float)
+    x, y = pts[:, 0], pts[:, 1]
+    if 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y)) < 0:
+        pts = pts[::-1]
+    low = np.flatnonzero(pts[:, 1] <= pts[:, 1].min() + 0.5)  # within 5 mm: a level hem
+    start = int(low[np.argmin(pts[low, 0])])
+    pts = np.roll(pts, -start, axis=0)
+    closed = np.vstack([pts, pts[:1]])
+    seg = np.linalg.norm(np.diff(closed, axis=0), axis=1)
+    at = np.concatenate([[0.0], np.cumsum(seg)])
+    if at[-1] <= 0:
+        return np.zeros((n, 2)), pts[0]
+    t = np.linspace(0.0, at[-1], n, endpoint=False)
+    out = np.stack([np.interp(t, at, closed[:, 0]), np.interp(t, at, closed[:, 1])], axis=1)
+    return out - pts[0], pts[0]
+
+
+def pattern_features(pattern) -> np.ndarray:
+    """A pattern as one vector (:data:`PANEL_FEATURES` per panel class, zero where
+    absent), what the design reader reads; panels outside the classes are left out."""
+    from aipparel.pattern.geometry import panel_outline
+    from aipparel.pattern.placement import rotation_matrix
+    from aipparel.tokenizer.commands import PANEL_CLASSES
+
+    index = {n: i for i, n in enumerate(PANEL_CLASSES)}
+    out = np.zeros((len(PANEL_CLASSES), PANEL_FEATURES), dtype=np.float32)
+    for name, panel in pattern.panels.items():
+        if name not in index:
+            continue
+        outline = panel_outline(panel, tolerance=0.5)
+        lo, hi = outline.min(0), outline.max(0)
+        closed = np.vstack([outline, outline[:1]])
+        perimeter = float(np.linalg.norm(np.diff(closed, axis=0), axis=1).sum())
+        x, y = outline[:, 0], outline[:, 1]
+        area = 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y)))
+        points, low = _outline_points(outline, OUTLINE_POINTS)
+        rot = rotation_matrix(panel.rotation)
+        world = rot @ np.array([low[0], low[1], 0.0]) + np.asarray(panel.translation, dtype=float)
+        row = [1.0, len(panel.edges) / 16.0]
+        row += [float(v) / 100.0 for v in world]
+        row += [float(v) for v in rot[:, :2].T.ravel()]
+        row += [float(hi[0] - lo[0]) / 100.0, float(hi[1] - lo[1]) / 100.0]
+        row += [perimeter / 300.0, area / 5000.0]
+        out[index[name], :15] = row
+        out[index[name], 15:] = (points / 100.0).ravel()
+    return out.ravel()
+
+
+class _Heads(nn.Module):
+    """Option logits and numeric values from a hidden vector (shared by the reader
+    and the editor); ``loss`` and ``predict`` as :class:`Designer`'s."""
+
+    def _heads(self, c, hidden: int) -> None:
+        self.codec = DesignCodec()
+        if (self.codec.n_logits, len(self.codec.numeric)) != (c.n_logits, c.n_numeric):
+            raise ValueError(
+                f"{type(self).__name__}: made for {c.n_logits} option logits and "
+                f"{c.n_numeric} numeric parameters, the design space has "
+                f"{self.codec.n_logits} and {len(self.codec.numeric)}"
+            )
+        self.logits = nn.Linear(hidden, c.n_logits)
+        self.values = nn.Linear(hidden, c.n_numeric)
+
+    def loss(self, *inputs, cats, nums, numeric_weight=4.0):
+        logits, values = self(*inputs)
+        o = self.codec.offsets
+        ce = sum(
+            nn.functional.cross_entropy(logits[:, o[i] : o[i + 1]], cats[:, i])
+            for i in range(len(self.codec.discrete))
+        ) / len(self.codec.discrete)
+        return ce + numeric_weight * (values - nums).abs().mean()
+
+    @torch.no_grad()
+    def predict(self, *inputs) -> tuple[np.ndarray, np.ndarray]:
+        was = self.training
+        self.eval()
+        logits, values = self(*inputs)
+        self.train(was)
+        o = self.codec.offsets
+        probs = torch.cat(
+            [logits[:, o[i] : o[i + 1]].softmax(-1) for i in range(len(self.codec.discrete))],
+            dim=-1,
+        )
+        return probs.numpy(), values.numpy()
+
+
+@dataclass
+class ReaderConfig:
+    n_classes: int = 75
+    hidden: int = 1024
+    dropout: float = 0.1
+    n_logits: int = 0
+    n_numeric: int = 0
+
+    @property
+    def in_dim(self) -> int:
+        return self.n_classes * PANEL_FEATURES
+
+
+class DesignReader(_Heads):
+    """A pattern's design read from its panels (:func:`pattern_features`): what an
+    edit's source is, where only its pattern is given."""
+
+    WEIGHTS, CONFIG = "design_reader.safetensors", "design_reader.json"
+
+    def __init__(self, config: ReaderConfig):
+        super().__init__()
+        self.config = c = config
+        self.body = nn.Sequential(
+            nn.Linear(c.in_dim, c.hidden),
+            nn.GELU(),
+            nn.Dropout(c.dropout),
+            nn.Linear(c.hidden, c.hidden),
+            nn.GELU(),
+            nn.Dropout(c.dropout),
+        )
+        self._heads(c, c.hidden)
+
+    def forward(self, x: torch.Tensor):
+        h = self.body(x)
+        return self.logits(h), torch.sigmoid(self.values(h))
+
+    def save(self, folder) -> None:
+        from aipparel.model.planner import save_net
+
+        save_net(self, folder, self.WEIGHTS, self.CONFIG)
+
+    @classmethod
+    def load(cls, folder):
+        from aipparel.model.planner import load_net
+
+        return load_net(cls, ReaderConfig, folder, cls.WEIGHTS, cls.CONFIG)
+
+
+@dataclass
+class EditorConfig:
+    text_dim: int = 384
+    hidden: int = 768
+    dropout: float = 0.1
+    n_logits: int = 0
+    n_numeric: int = 0
+
+    @property
+    def in_dim(self) -> int:
+        return 2 * self.text_dim + self.n_logits + self.n_numeric
+
+
+class DesignEditor(_Heads):
+    """An edit's result design from its instruction (pooled token states) and its
+    source's design (option probabilities and values): each discrete parameter's
+    logits get the source's option added through one learned weight, and each
+    numeric value is the source's unless a learned gate moves it, so what the
+    instruction does not name comes through as it was."""
+
+    WEIGHTS, CONFIG = "design_editor.safetensors", "design_editor.json"
+
+    def __init__(self, config: EditorConfig):
+        super().__init__()
+        self.config = c = config
+        self.body = nn.Sequential(
+            nn.Linear(c.in_dim, c.hidden),
+            nn.GELU(),
+            nn.Dropout(c.dropout),
+            nn.Linear(c.hidden, c.hidden),
+            nn.GELU(),
+            nn.Dropout(c.dropout),
+        )
+        self._heads(c, c.hidden)
+        self.gate = nn.Linear(c.hidden, c.n_numeric)
+        self.keep_option = nn.Parameter(torch.full((c.n_logits,), 4.0))
+
+    def forward(self, text: torch.Tensor, source: torch.Tensor):
+        """``text`` (B, 2 text_dim), ``source`` (B, n_logits + n_numeric): the
+        source's option probabilities then its values."""
+        c = self.config
+        h = self.body(torch.cat([text, source], dim=-1))
+        src_probs, src_values = source[:, : c.n_logits], source[:, c.n_logits :]
+        logits = self.logits(h) + self.keep_option * src_probs
+        gate = torch.sigmoid(self.gate(h))
+        values = src_values + gate * (torch.sigmoid(self.values(h)) - src_values)
+        return logits, values
+
+    def save(self, folder) -> None:
+        from aipparel.model.planner import save_net
+
+        save_net(self, folder, self.WEIGHTS, self.CONFIG)
+
+    @classmethod
+    def load(cls, folder):
+        from aipparel.model.planner import load_net
+
+        return load_net(cls, EditorConfig, folder, cls.WEIGHTS, cls.CONFIG)
+
+
+def source_codes(codec: DesignCodec, probs: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """The editor's source input: the most likely option of each discrete
+    parameter as one-hot, then the values."""
+    onehot = np.zeros_like(probs)
+    for i, p in enumerate(codec.split_logits(probs)):
+        onehot[codec.offsets[i] + int(p.argmax())] = 1.0
+    return np.concatenate([onehot, values]).astype(np.float32)

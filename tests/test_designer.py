@@ -1,0 +1,163 @@
+"""The garment designer: design codes round-trip GarmentCode's own designs, a
+certain prediction builds the design's own pattern, the network learns a handful
+of designs, and `aipparel train-planner --only designer` trains one that
+generation then uses."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import torch
+from typer.testing import CliRunner
+
+from aipparel.cli import app
+from aipparel.garments import DesignSpace, build, sample_many
+from aipparel.model.designer import DesignCodec, Designer, DesignerConfig, build_design
+
+runner = CliRunner()
+
+
+def _codes(codec: DesignCodec, design) -> tuple[np.ndarray, np.ndarray]:
+    """A prediction that is certain of ``design``: one-hot options, exact values."""
+    cats, nums = codec.encode(design)
+    probs = np.zeros(codec.n_logits, dtype=np.float32)
+    probs[codec.offsets[:-1] + cats] = 1.0
+    return probs, nums
+
+
+def _flat_close(space, a, b) -> list[str]:
+    fa, fb = space.to_flat(a, complete=True), space.to_flat(b, complete=True)
+    return [
+        k
+        for k in fa
+        if not (
+            fa[k] == fb[k]
+            or (isinstance(fa[k], float) and abs(fa[k] - fb[k]) <= 1e-6 * (1 + abs(fa[k])))
+        )
+    ]
+
+
+def test_codes_round_trip_garmentcodes_own_designs(reference_records) -> None:
+    """GarmentCode's 1,500 sampled designs (the reference) come back from their codes,
+    and a certain prediction of one builds the pattern GarmentCode made of it."""
+    codec = DesignCodec()
+    space = codec.space
+    for rec in reference_records:
+        design = space.to_values(rec["design"], complete=True)
+        cats, nums = codec.encode(design)
+        assert cats.shape == (len(codec.discrete),) and nums.shape == (len(codec.numeric),)
+        assert ((nums >= 0) & (nums <= 1)).all()
+        assert _flat_close(space, design, codec.decode(cats, nums)) == [], rec["id"]
+    rec = reference_records[0]
+    probs, nums = _codes(codec, space.to_values(rec["design"], complete=True))
+    _, pattern, used = build_design(codec, probs, nums)
+    assert used == 1
+    assert sorted(pattern.panels) == sorted(rec["specification"]["pattern"]["panels"])
+
+
+def test_a_certain_prediction_builds_the_designs_own_pattern() -> None:
+    codec = DesignCodec()
+    space = DesignSpace.default()
+    built = 0
+    for design in sample_many(space, 40, seed=11):
+        try:
+            truth = build(design)
+        except Exception:  # GarmentCode refuses some draws; the sampler's caller skips them
+            continue
+        probs, nums = _codes(codec, design)
+        got, pattern, used = build_design(codec, probs, nums)
+        if got is None:  # the design builds but does not validate: no candidate may be it
+            continue
+        built += 1
+        if used == 1:
+            assert pattern.same_as(truth, tol=1e-6)
+    assert built >= 10
+
+
+def test_the_network_learns_a_handful_of_designs() -> None:
+    codec = DesignCodec()
+    space = DesignSpace.default()
+    designs = sample_many(space, 6, seed=5)
+    cfg = DesignerConfig(image_cells=2, image_dim=8, text_dim=4, n_classes=75, hidden=64,
+                         dropout=0.0, n_logits=codec.n_logits, n_numeric=len(codec.numeric))  # fmt: skip
+    torch.manual_seed(0)
+    net = Designer(cfg)
+    image = torch.randn(6, 2, 8)
+    rest = torch.randn(6, 2 * 4 + 2 * 75 + 3)
+    codes = [codec.encode(d) for d in designs]
+    cats = torch.from_numpy(np.stack([c for c, _ in codes]))
+    nums = torch.from_numpy(np.stack([n for _, n in codes]).astype(np.float32))
+    opt = torch.optim.Adam(net.parameters(), lr=3e-3)
+    for _ in range(400):
+        loss = net.loss(image, rest, cats, nums)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    probs, values = net.predict(image, rest)
+    guess = np.stack([p.argmax(-1) for p in codec.split_logits(probs)], axis=1)
+    assert (guess == cats.numpy()).all()
+    assert np.abs(values - nums.numpy()).max() < 0.05
+
+
+def test_save_and_load_keep_the_network(tmp_path) -> None:
+    codec = DesignCodec()
+    net = Designer(DesignerConfig(n_logits=codec.n_logits, n_numeric=len(codec.numeric)))
+    net.save(tmp_path)
+    again = Designer.load(tmp_path)
+    assert again is not None
+    for k, v in net.state_dict().items():
+        assert torch.equal(v, again.state_dict()[k])
+    assert Designer.load(tmp_path / "none") is None
+
+
+def test_train_designer_learns_a_tiny_build_and_generation_uses_it(
+    tiny_model_dir, tmp_path
+) -> None:
+    from aipparel.data.dataset import build_dataset, read_dataset
+    from aipparel.model.model import AIpparelModel
+    from aipparel.model.pipeline import generate
+
+    data = tmp_path / "ds"
+    build_dataset(data, num=6, seed=4, edits_per_garment=1, image_size=64)
+    model_dir = tmp_path / "m"
+    shutil.copytree(tiny_model_dir, model_dir)
+    r = runner.invoke(
+        app, ["train-planner", str(model_dir), "--data", str(data), "--only", "designer",
+              "--epochs", "80", "--batch-size", "8", "--lr", "3e-3"],
+    )  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert "garment designer saved" in r.output
+    assert "design reader and editor saved" in r.output, r.output[-2000:]
+    report = json.loads((model_dir / "designer_report.json").read_text())
+    assert report["train_samples"] > 0
+    m = AIpparelModel.from_pretrained(model_dir)
+    assert m.designer is not None
+    row = next(iter(read_dataset(data, split="train")))
+    (g,) = generate(row.description, model=m)
+    assert g.valid, g.findings
+    assert sorted(g.pattern.panels) == sorted(build(row.design).panels)
+    assert m.generate([g_prompt(m, row.description)], texts=[row.description])[0].text == (
+        "(designed)"
+    )
+    # switched off, the decoder writes it
+    got = m.generate([g_prompt(m, row.description)], texts=[row.description], design=False)[0]
+    assert got.text != "(designed)"
+    # an edit: the source read back from the prompt, its design read and changed
+    assert m.design_reader is not None and m.design_editor is not None
+    edited = [r for r in read_dataset(data, split="train") if r.edits]
+    assert edited
+    r0 = edited[0]
+    from aipparel.pattern.spec import from_spec
+
+    pair = r0.edits[0]
+    (e,) = generate(pattern=from_spec(r0.specification), instruction=pair["forward"], model=m)
+    assert e.valid, e.findings
+    assert sorted(e.pattern.panels) == sorted(build(pair["edited_design"]).panels)
+
+
+def g_prompt(model, text):
+    from aipparel.model.pipeline import prepare
+
+    return prepare(text, model=model).prompt
