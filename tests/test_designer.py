@@ -107,8 +107,12 @@ def test_save_and_load_keep_the_network(tmp_path) -> None:
     net.save(tmp_path)
     again = Designer.load(tmp_path)
     assert again is not None
-    for k, v in net.state_dict().items():
-        assert torch.equal(v, again.state_dict()[k])
+    for k, v in net.state_dict().items():  # kept as float16, read back as float32
+        assert again.state_dict()[k].dtype == torch.float32
+        assert torch.equal(v.half().float(), again.state_dict()[k])
+    assert (tmp_path / "designer.safetensors").stat().st_size < 2.1 * sum(
+        v.numel() for v in net.state_dict().values()
+    )
     assert Designer.load(tmp_path / "none") is None
 
 
@@ -129,7 +133,12 @@ def test_train_designer_learns_a_tiny_build_and_generation_uses_it(
     )  # fmt: skip
     assert r.exit_code == 0, r.output
     assert "garment designer saved" in r.output
-    assert "design reader and editor saved" in r.output, r.output[-2000:]
+    r = runner.invoke(
+        app, ["train-planner", str(model_dir), "--data", str(data), "--only", "design-edits",
+              "--epochs", "80", "--batch-size", "8", "--lr", "3e-3"],
+    )  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert "design reader and editor saved" in r.output
     report = json.loads((model_dir / "designer_report.json").read_text())
     assert report["train_samples"] > 0
     m = AIpparelModel.from_pretrained(model_dir)
@@ -161,3 +170,17 @@ def g_prompt(model, text):
     from aipparel.model.pipeline import prepare
 
     return prepare(text, model=model).prompt
+
+
+def test_the_plan_goes_where_an_edits_source_panels_go() -> None:
+    from aipparel.model.designer import plan_input
+    from aipparel.model.planner import PlannerConfig, plan_inputs
+
+    cfg = PlannerConfig(image_cells=16)
+    plan = [("skirt_front", 4), ("skirt_back", 6)]
+    _, rest = plan_inputs(cfg, None, np.ones(2 * cfg.text_dim, dtype=np.float32), None)
+    _, as_source = plan_inputs(cfg, None, np.ones(2 * cfg.text_dim, dtype=np.float32), plan)
+    got = plan_input(rest, plan)
+    assert np.array_equal(got[:-3], as_source[:-3])  # text, then the panels and edges
+    assert np.array_equal(got[-3:], rest[-3:])  # the flags say no source
+    assert plan_input(rest, None) is rest

@@ -568,6 +568,11 @@ def generate_command(
     drape: bool = typer.Option(
         False, "--drape", help="also simulate each pattern on the body (aipparel drape)"
     ),
+    decoder_only: bool = typer.Option(
+        False,
+        "--decoder-only",
+        help="the pattern decoder writes every pattern (no garment designer), as in the paper",
+    ),
 ) -> None:
     """A sewing pattern from a sentence, a picture, both, an occasion, or a pattern
     and an edit instruction: specification, flat SVG and PNG, front and back
@@ -594,6 +599,7 @@ def generate_command(
             num_samples=num_samples,
             temperature=temperature,
             seed=seed,
+            design=not decoder_only,
         )
     except GenerateError as err:
         _fail(str(err))
@@ -750,6 +756,9 @@ def evaluate_model_command(
     max_new_tokens: int = typer.Option(1500, "--max-new-tokens", help="token budget a garment"),
     temperature: float = typer.Option(0.0, "--temperature", help="0: greedy"),
     seed: int = typer.Option(0, "--seed", help="sampling seed"),
+    decoder_only: bool = typer.Option(
+        False, "--decoder-only", help="the pattern decoder writes every pattern (no designer)"
+    ),
     index_limit: int | None = typer.Option(
         None, "--index-limit", help="retrieval: index only the first N training garments"
     ),
@@ -813,7 +822,12 @@ def evaluate_model_command(
             except (OSError, ValueError) as err:
                 _fail(f"{model}: cannot load the model: {err}")
             predictor = H.ModelPredictor(
-                loaded, batch_size, max_new_tokens, temperature=temperature, seed=seed
+                loaded,
+                batch_size,
+                max_new_tokens,
+                temperature=temperature,
+                seed=seed,
+                design=not decoder_only,
             )
         elif baseline == "copy-source":
             predictor = H.CopySource()
@@ -1085,8 +1099,9 @@ def train_planner_command(
         help="stitches: only count the stitch table (which edges a plan sews "
         "together); keeper: only train the edit keeper (which source panels an "
         "edit leaves alone); designer: only train the garment designer (design "
-        "parameters from a picture or a text, built into a pattern); the rest is "
-        "left as it is",
+        "parameters from a picture or a text, built into a pattern); design-edits: "
+        "only train the design reader and editor (an edit's source design and "
+        "its result); the rest is left as it is",
     ),
 ) -> None:
     """Train MODEL's garment planner (which panels, how many edges each) on the
@@ -1103,8 +1118,8 @@ def train_planner_command(
             _fail(f"--data: {folder} is not a built dataset (no data/ folder)")
     if epochs < 1 or batch_size < 1 or lr <= 0:
         _fail("--epochs and --batch-size must be >= 1 and --lr > 0")
-    if only not in (None, "stitches", "keeper", "designer"):
-        _fail(f"--only: {only!r} is not one of stitches, keeper, designer")
+    if only not in (None, "stitches", "keeper", "designer", "design-edits"):
+        _fail(f"--only: {only!r} is not one of stitches, keeper, designer, design-edits")
     from aipparel.train.planner import (
         KEEPER_REPORT,
         REPORT,
@@ -1134,7 +1149,7 @@ def train_planner_command(
         return
     if only == "designer":
         from aipparel.train.designer import REPORT as DESIGNER_REPORT
-        from aipparel.train.designer import train_design_edits, train_designer
+        from aipparel.train.designer import train_designer
 
         _quiet_transformers()
         try:
@@ -1155,6 +1170,11 @@ def train_planner_command(
             f"{r['seconds']:.0f} s); validation designs built into valid patterns: {built}; "
             f"report {model / DESIGNER_REPORT}"
         )
+        return
+    if only == "design-edits":
+        from aipparel.train.designer import train_design_edits
+
+        _quiet_transformers()
         try:
             e = train_design_edits(
                 model,
@@ -1166,8 +1186,7 @@ def train_planner_command(
                 log=lambda m: typer.echo(m, err=True),
             )
         except ValueError as err:
-            typer.echo(f"no design reader and editor: {err}", err=True)
-            return
+            _fail(f"train-planner: {err}")
         rv, ev = e["reader"]["validation"], e["editor"]["validation"]
         typer.echo(
             f"design reader and editor saved in {model} ({e['seconds']:.0f} s); validation: "

@@ -140,12 +140,14 @@ class ModelPredictor:
         max_new_tokens: int = 1500,
         temperature: float = 0.0,
         seed: int = 0,
+        design: bool = True,
     ):
         self.model = model.eval()
         self.batch_size = max(1, int(batch_size))
         self.max_new_tokens = int(max_new_tokens)
         self.temperature = float(temperature)
         self.seed = int(seed)
+        self.design = bool(design)  # False: the decoder writes every pattern
 
     def supports(self, task: str) -> bool:
         if task in IMAGE_TASKS:
@@ -183,6 +185,7 @@ class ModelPredictor:
                 seed=self.seed,
                 pixel_values=px,
                 texts=texts if m.text_tower is not None and texts[0] is not None else None,
+                design=self.design,
             )
             each = (time.perf_counter() - t0) / len(chunk)
             for g in got:

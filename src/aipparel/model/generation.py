@@ -422,14 +422,37 @@ def generate(
         getattr(model, "designer", None) is not None
         or getattr(model, "design_editor", None) is not None
     ):
-        from aipparel.model.designer import designed
+        from aipparel.model.designer import PLAN_SLACK, designed, plan_distance
+        from aipparel.pattern.validate import is_valid, validate
 
-        built = designed(
-            model, prompts, encoder_features, text_features, text_mask, temperature, seed or 0
+        built, planned = designed(
+            model,
+            prompts,
+            encoder_features,
+            text_features,
+            text_mask,
+            temperature,
+            seed or 0,
+            plans,
         )
-        rest = [i for i, p in enumerate(built) if p is None]
-        if len(rest) < b:
-            results = [None if p is None else Generated(p, [], "(designed)") for p in built]
+        if any(p is not None for p in built):
+            # a design that is the planner's plan (or one edge count from it) is the
+            # answer; for the others the decoder writes the plan, and its pattern is
+            # taken where it is valid
+            sure = [
+                p is not None
+                and (
+                    planned is None
+                    or planned[i] is None
+                    or plan_distance(p, planned[i]) <= PLAN_SLACK
+                )
+                for i, p in enumerate(built)
+            ]
+            results = [
+                Generated(p, [], "(designed)") if ok else None
+                for p, ok in zip(built, sure, strict=True)
+            ]
+            rest = [i for i in range(b) if not sure[i]]
             if rest:
                 more = generate(
                     model,
@@ -443,14 +466,17 @@ def generate(
                     use_cache,
                     None if texts is None else [texts[i] for i in rest],
                     stop_on_repeat,
-                    plans if plans is None or isinstance(plans, str) else [plans[i] for i in rest],
+                    None if planned is None else [planned[i] for i in rest],
                     stitch_plans,
                     feed_forced,
                     keep,
                     design=False,
                 )
                 for i, g in zip(rest, more, strict=True):
-                    results[i] = g
+                    structural = [q for q in g.problems if getattr(q, "structural", True)]
+                    ok = g.pattern.panels and not structural and is_valid(validate(g.pattern))
+                    fallback = built[i] is not None and not ok
+                    results[i] = Generated(built[i], [], "(designed)") if fallback else g
             return results
     if isinstance(plans, str):
         plans = plans_for(model, prompts, encoder_features, text_features, text_mask)

@@ -146,6 +146,7 @@ class Request:
     seed: int
     max_new_tokens: int
     shown: str
+    design: bool = True  # the model's garment designer where it has one (else the decoder)
 
     def batch_key(self) -> tuple:
         """Requests with equal keys are generated in one batch."""
@@ -156,6 +157,7 @@ class Request:
             self.top_p,
             self.seed,
             self.max_new_tokens,
+            self.design,
         )
 
 
@@ -172,6 +174,7 @@ def prepare(
     top_p: float = 1.0,
     seed: int = 0,
     max_new_tokens: int = 1500,
+    design: bool = True,
 ) -> Request:
     """Check the inputs (:class:`GenerateError` names the bad one) and build the
     prompt for ``model`` (a loaded model, or a folder)."""
@@ -239,6 +242,7 @@ def prepare(
         int(seed),
         int(max_new_tokens),
         shown,
+        bool(design),
     )
 
 
@@ -273,6 +277,7 @@ def run(requests: list[Request], model=None) -> list[list[Generation]]:
             seed=first.seed,
             pixel_values=px,
             texts=[requests[i].words for i, _ in rows] if first.words is not None else None,
+            design=first.design,
         )
         per: dict[int, list[Generation]] = {i: [] for i in members}
         for (i, _), g in zip(rows, got, strict=True):
@@ -310,8 +315,11 @@ def generate(
     top_p: float = 1.0,
     seed: int = 0,
     max_new_tokens: int = 1500,
+    design: bool = True,
 ) -> list[Generation]:
-    """Patterns for the inputs (see the module docstring), valid ones first."""
+    """Patterns for the inputs (see the module docstring), valid ones first.
+    ``design=False``: the decoder writes every pattern, also where the model has a
+    garment designer (:mod:`aipparel.model.designer`)."""
     m = _model(model)
     request = prepare(
         text,
@@ -325,6 +333,7 @@ def generate(
         top_p=top_p,
         seed=seed,
         max_new_tokens=max_new_tokens,
+        design=design,
     )
     return run([request], m)[0]
 

@@ -153,14 +153,17 @@ class Planner(nn.Module):
         return load_net(cls, PlannerConfig, folder, PLANNER_WEIGHTS, PLANNER_CONFIG)
 
 
-def save_net(net: nn.Module, folder, weights: str, config_name: str) -> None:
+def save_net(net: nn.Module, folder, weights: str, config_name: str, half: bool = False) -> None:
     """Save a small network with a dataclass ``config`` (its ``classes``, if any, a tuple)
-    as ``weights`` (safetensors, written atomically) and ``config_name`` (JSON)."""
+    as ``weights`` (safetensors, written atomically; ``half``: its floating-point
+    tensors as float16, read back as float32) and ``config_name`` (JSON)."""
     from safetensors.torch import save_file
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     state = {k: v.detach().contiguous() for k, v in net.state_dict().items()}
+    if half:
+        state = {k: v.half() if v.is_floating_point() else v for k, v in state.items()}
     tmp = folder / (weights + ".tmp")
     save_file(state, str(tmp))
     os.replace(tmp, folder / weights)

@@ -33,7 +33,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from aipparel.model.designer import DesignCodec, Designer, DesignerConfig, build_design
+from aipparel.model.designer import (
+    DesignCodec,
+    Designer,
+    DesignerConfig,
+    build_design,
+    plan_input,
+    structural_parameters,
+)
 from aipparel.model.planner import PlannerConfig
 from aipparel.model.tasks import TASKS
 from aipparel.train.planner import PlannerData, _split_data, planner_data
@@ -56,6 +63,30 @@ def _targets(data, codec: DesignCodec) -> tuple[np.ndarray, np.ndarray]:
             cats.append(c)
             nums.append(n)
     return np.stack(cats), np.stack(nums).astype(np.float32)
+
+
+def _garments(shards, split: str, n: int):
+    """The first ``n`` garments of ``split`` that have a design."""
+    from aipparel.data.dataset import read_dataset
+
+    out = []
+    for folder in shards:
+        for row in read_dataset(folder, split=split):
+            if row.design is not None:
+                out.append(row)
+                if len(out) >= n:
+                    return out
+    return out
+
+
+def _with_plans(planner, data: PlannerData, rows: np.ndarray, batch: int = 2048) -> None:
+    """Write the garment planner's plan for each of ``rows`` into its rest vector
+    where an edit's source panels go (:func:`plan_input`): the designer reads it."""
+    for start in range(0, len(rows), batch):
+        idx = rows[start : start + batch]
+        img, rest, _, _ = data.batch(idx)
+        for k, plan in zip(idx, planner.plan(img, rest), strict=True):
+            data.rest[k] = plan_input(data.rest[k], plan)
 
 
 def _batch(data: PlannerData, cats, nums, idx):
@@ -91,7 +122,7 @@ def _scores(net: Designer, data, cats, nums, pick, build_n: int) -> dict:
     built = first = 0
     n = min(build_n, len(pick))
     for k in range(n):
-        design, _, used = build_design(codec, probs[k], values[k])
+        design, _, used = build_design(codec, probs[k], values[k], structural=net.config.structural)
         built += design is not None
         first += design is not None and used == 1
     if n:
@@ -139,6 +170,9 @@ def train_designer(
         pdata = planner_data(data, pconfig, log)
         cats, nums = _targets(data, codec)
         keep = np.flatnonzero(np.isin(pdata.tasks, DESIGN_TASKS))
+        if model.planner is not None:
+            log(f"{split}: the planner's plans")
+            _with_plans(model.planner, pdata, keep)
         splits[split] = (pdata, cats, nums, keep)
         log(f"{split}: {len(keep)} samples")
     (train, tc, tn, tkeep), (val, vc, vn, vkeep) = splits["train"], splits["validation"]
@@ -148,6 +182,7 @@ def train_designer(
             image_cells=pconfig.image_cells,
             n_logits=codec.n_logits,
             n_numeric=len(codec.numeric),
+            reads_plan=model.planner is not None,
         )
     )
     opt = torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=weight_decay)
@@ -178,6 +213,10 @@ def train_designer(
             best_state = {k: v.detach().clone() for k, v in net.state_dict().items()}
     net.load_state_dict(best_state)
     net.eval()
+    log("finding the parameters that decide the panels (40 training designs)")
+    designs = [train_row.design for train_row in _garments(shards, "train", 40)]
+    net.config.structural = tuple(structural_parameters(codec, designs, log))
+    log(f"  {len(net.config.structural)} structural parameters")
     scores = {}
     for task in DESIGN_TASKS:
         pick = vkeep[val.tasks[vkeep] == task]
