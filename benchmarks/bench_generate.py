@@ -6,9 +6,11 @@ GarmentCode pattern; or, with ``--model DIR``, greedy decoding with a trained
 model (its sentence encoder included) on 16 descriptions until each pattern
 ends (``--tokens`` is then the budget, 1500 by default). Prints seconds per garment at batch 1 with and without the
 KV cache and garments per second at batch 1 and 16; the last line is one JSON
-object.
+object. A trained model with a garment designer answers with its designs where
+they keep to the plan (the share is printed); ``--decoder-only`` leaves every
+pattern to the decoder.
 
-    python benchmarks/bench_generate.py [--tokens 300] [--threads 2]
+    python benchmarks/bench_generate.py [--tokens 300] [--threads 2] [--model DIR [--decoder-only]]
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ def main() -> None:
     ap.add_argument("--hidden", type=int, default=256)
     ap.add_argument("--layers", type=int, default=4)
     ap.add_argument("--model", help="a trained model folder (default: an untrained model)")
+    ap.add_argument("--decoder-only", action="store_true", help="no garment designer")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
@@ -68,10 +71,14 @@ def main() -> None:
             seed=1,
             use_cache=use_cache,
             texts=[index[id(p)] for p in batch] if model.text_tower is not None else None,
+            design=not args.decoder_only,
         )
         dt = time.perf_counter() - t
-        n_tokens = sum(len(r.ids) for r in out)
+        n_tokens = sum(len(r.ids) for r in out if r.ids is not None)
+        designed.append(sum(r.text == "(designed)" for r in out) / len(out))
         return dt, n_tokens
+
+    designed: list[float] = []
 
     run(prompts[:1])  # warm-up
     b1, n1 = run(prompts[:1])
@@ -90,11 +97,14 @@ def main() -> None:
         "tokens_per_s_batch1": round(n1 / b1, 1),
         "tokens_per_s_batch16": round(n16 / b16, 1),
         "tokens_per_garment": round(n16 / 16, 1),
+        "designed_share_batch16": round(designed[-1], 3),
+        "decoder_only": bool(args.decoder_only),
     }
     print(f"{figures['model']}, {args.threads} threads, up to {args.tokens} new tokens per garment")
     print(f"batch 1:  {b1:.2f} s per garment with the KV cache, {nocache:.2f} s without")
     print(f"batch 1:  {1 / b1:.2f} garments/s ({n1 / b1:.0f} tokens/s)")
     print(f"batch 16: {16 / b16:.2f} garments/s ({n16 / b16:.0f} tokens/s)")
+    print(f"designed (not decoded): {100 * designed[-1]:.0f}% of the batch of 16")
     print(json.dumps(figures))
 
 
