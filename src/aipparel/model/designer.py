@@ -70,7 +70,9 @@ __all__ = [
 #: a design at most this far from the planner's plan (:func:`plan_distance`: one
 #: panel's edge count) is generation's answer without the decoder; on the first
 #: 100 test pictures 0 gave Accuracy 68.7 and Panel L2 9.18 cm (paper protocol),
-#: 1 gave 69.1 and 9.08, and names alone 67.6 and 9.11
+#: 1 gave 69.1 and 9.08, and names alone 67.6 and 9.11. Not for an edit, whose
+#: plan reads the source's panels: on the first 100 test edits 0 gave 84.3 and
+#: 4.49 cm, 1 gave 83.9 and 4.67
 PLAN_SLACK = 1
 DESIGNER_WEIGHTS = "designer.safetensors"
 DESIGNER_CONFIG = "designer.json"

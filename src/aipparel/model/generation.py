@@ -436,15 +436,16 @@ def generate(
             plans,
         )
         if any(p is not None for p in built):
-            # a design that is the planner's plan (or one edge count from it) is the
-            # answer; for the others the decoder writes the plan, and its pattern is
-            # taken where it is valid
+            # a design that is the planner's plan (or, not for an edit, one edge count
+            # from it) is the answer; for the others the decoder writes the plan, and
+            # its pattern is taken where it is valid
             sure = [
                 p is not None
                 and (
                     planned is None
                     or planned[i] is None
-                    or plan_distance(p, planned[i]) <= PLAN_SLACK
+                    or plan_distance(p, planned[i])
+                    <= (0 if prompts[i].source_span is not None else PLAN_SLACK)
                 )
                 for i, p in enumerate(built)
             ]
