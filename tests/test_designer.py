@@ -91,7 +91,7 @@ def test_the_network_learns_a_handful_of_designs() -> None:
     nums = torch.from_numpy(np.stack([n for _, n in codes]).astype(np.float32))
     opt = torch.optim.Adam(net.parameters(), lr=3e-3)
     for _ in range(400):
-        loss = net.loss(image, rest, cats, nums)
+        loss = net.loss(image, rest, cats=cats, nums=nums)
         opt.zero_grad()
         loss.backward()
         opt.step()

@@ -129,6 +129,76 @@ class DesignCodec:
         return [logits[..., o[i] : o[i + 1]] for i in range(len(self.discrete))]
 
 
+def _mlp(in_dim: int, hidden: int, dropout: float) -> nn.Sequential:
+    """Two GELU layers of ``hidden`` with dropout: the body of each network here."""
+    return nn.Sequential(
+        nn.Linear(in_dim, hidden),
+        nn.GELU(),
+        nn.Dropout(dropout),
+        nn.Linear(hidden, hidden),
+        nn.GELU(),
+        nn.Dropout(dropout),
+    )
+
+
+class _Heads(nn.Module):
+    """What the designer, the reader and the editor share: option logits and
+    numeric values from a hidden vector, their loss, their prediction, and saving
+    (float16) and loading under the subclass's file names."""
+
+    WEIGHTS = CONFIG = ""
+    CONFIG_CLS: type = object
+
+    def _heads(self, c, hidden: int) -> None:
+        self.codec = DesignCodec()
+        if (self.codec.n_logits, len(self.codec.numeric)) != (c.n_logits, c.n_numeric):
+            raise ValueError(
+                f"{type(self).__name__}: made for {c.n_logits} option logits and "
+                f"{c.n_numeric} numeric parameters, the design space has "
+                f"{self.codec.n_logits} and {len(self.codec.numeric)}"
+            )
+        self.logits = nn.Linear(hidden, c.n_logits)
+        self.values = nn.Linear(hidden, c.n_numeric)
+
+    def loss(self, *inputs, cats: torch.Tensor, nums: torch.Tensor, numeric_weight=4.0):
+        """Mean cross-entropy over the discrete parameters plus ``numeric_weight``
+        times the mean absolute error of the numeric ones (values in [0, 1])."""
+        logits, values = self(*inputs)
+        o = self.codec.offsets
+        ce = sum(
+            nn.functional.cross_entropy(logits[:, o[i] : o[i + 1]], cats[:, i])
+            for i in range(len(self.codec.discrete))
+        ) / len(self.codec.discrete)
+        return ce + numeric_weight * (values - nums).abs().mean()
+
+    @torch.no_grad()
+    def predict(self, *inputs) -> tuple[np.ndarray, np.ndarray]:
+        """(option probabilities (B, n_logits), each parameter's softmaxed;
+        numeric values (B, n_numeric))."""
+        was = self.training
+        self.eval()
+        logits, values = self(*inputs)
+        self.train(was)
+        o = self.codec.offsets
+        probs = torch.cat(
+            [logits[:, o[i] : o[i + 1]].softmax(-1) for i in range(len(self.codec.discrete))],
+            dim=-1,
+        )
+        return probs.numpy(), values.numpy()
+
+    def save(self, folder: str | os.PathLike) -> None:
+        from aipparel.model.planner import save_net
+
+        save_net(self, folder, self.WEIGHTS, self.CONFIG, half=True)
+
+    @classmethod
+    def load(cls, folder: str | os.PathLike):
+        """The network saved in ``folder``, or None where there is none."""
+        from aipparel.model.planner import load_net
+
+        return load_net(cls, cls.CONFIG_CLS, folder, cls.WEIGHTS, cls.CONFIG)
+
+
 @dataclass
 class DesignerConfig:
     image_cells: int = 16
@@ -150,8 +220,10 @@ class DesignerConfig:
         return self.image_cells * self.cell_dim + 2 * self.text_dim + 2 * self.n_classes + 3
 
 
-class Designer(nn.Module):
+class Designer(_Heads):
     """The network: the planner's inputs -> (option logits, numeric values in [0, 1])."""
+
+    WEIGHTS, CONFIG = DESIGNER_WEIGHTS, DESIGNER_CONFIG
 
     def __init__(self, config: DesignerConfig | None = None):
         super().__init__()
@@ -159,24 +231,9 @@ class Designer(nn.Module):
             codec = DesignCodec()
             config = DesignerConfig(n_logits=codec.n_logits, n_numeric=len(codec.numeric))
         self.config = c = config
-        self.codec = DesignCodec()
-        if (self.codec.n_logits, len(self.codec.numeric)) != (c.n_logits, c.n_numeric):
-            raise ValueError(
-                f"designer: made for {c.n_logits} option logits and {c.n_numeric} numeric "
-                f"parameters, the design space has {self.codec.n_logits} and "
-                f"{len(self.codec.numeric)}"
-            )
         self.cell = nn.Linear(c.image_dim, c.cell_dim)
-        self.body = nn.Sequential(
-            nn.Linear(c.in_dim, c.hidden),
-            nn.GELU(),
-            nn.Dropout(c.dropout),
-            nn.Linear(c.hidden, c.hidden),
-            nn.GELU(),
-            nn.Dropout(c.dropout),
-        )
-        self.logits = nn.Linear(c.hidden, c.n_logits)
-        self.values = nn.Linear(c.hidden, c.n_numeric)
+        self.body = _mlp(c.in_dim, c.hidden, c.dropout)
+        self._heads(c, c.hidden)
 
     def forward(self, image: torch.Tensor, rest: torch.Tensor):
         """``image`` (B, cells, image_dim), ``rest`` the planner's rest vector:
@@ -185,43 +242,8 @@ class Designer(nn.Module):
         h = self.body(x)
         return self.logits(h), torch.sigmoid(self.values(h))
 
-    def loss(self, image, rest, cats: torch.Tensor, nums: torch.Tensor, numeric_weight=4.0):
-        """Mean cross-entropy over the discrete parameters plus ``numeric_weight``
-        times the mean absolute error of the numeric ones."""
-        logits, values = self(image, rest)
-        o = self.codec.offsets
-        ce = sum(
-            nn.functional.cross_entropy(logits[:, o[i] : o[i + 1]], cats[:, i])
-            for i in range(len(self.codec.discrete))
-        ) / len(self.codec.discrete)
-        return ce + numeric_weight * (values - nums).abs().mean()
 
-    @torch.no_grad()
-    def predict(self, image: torch.Tensor, rest: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
-        """(option probabilities (B, n_logits), per parameter softmaxed; values (B, n_numeric))."""
-        was = self.training
-        self.eval()
-        logits, values = self(image, rest)
-        self.train(was)
-        o = self.codec.offsets
-        probs = torch.cat(
-            [logits[:, o[i] : o[i + 1]].softmax(-1) for i in range(len(self.codec.discrete))],
-            dim=-1,
-        )
-        return probs.numpy(), values.numpy()
-
-    # ------------------------------------------------------------------ save / load
-    def save(self, folder: str | os.PathLike) -> None:
-        from aipparel.model.planner import save_net
-
-        save_net(self, folder, DESIGNER_WEIGHTS, DESIGNER_CONFIG, half=True)
-
-    @classmethod
-    def load(cls, folder: str | os.PathLike) -> Designer | None:
-        """The designer saved in ``folder``, or None where there is none."""
-        from aipparel.model.planner import load_net
-
-        return load_net(cls, DesignerConfig, folder, DESIGNER_WEIGHTS, DESIGNER_CONFIG)
+Designer.CONFIG_CLS = DesignerConfig
 
 
 def plan_input(rest: np.ndarray, plan) -> np.ndarray:
@@ -604,44 +626,6 @@ def pattern_features(pattern) -> np.ndarray:
     return out.ravel()
 
 
-class _Heads(nn.Module):
-    """Option logits and numeric values from a hidden vector (shared by the reader
-    and the editor); ``loss`` and ``predict`` as :class:`Designer`'s."""
-
-    def _heads(self, c, hidden: int) -> None:
-        self.codec = DesignCodec()
-        if (self.codec.n_logits, len(self.codec.numeric)) != (c.n_logits, c.n_numeric):
-            raise ValueError(
-                f"{type(self).__name__}: made for {c.n_logits} option logits and "
-                f"{c.n_numeric} numeric parameters, the design space has "
-                f"{self.codec.n_logits} and {len(self.codec.numeric)}"
-            )
-        self.logits = nn.Linear(hidden, c.n_logits)
-        self.values = nn.Linear(hidden, c.n_numeric)
-
-    def loss(self, *inputs, cats, nums, numeric_weight=4.0):
-        logits, values = self(*inputs)
-        o = self.codec.offsets
-        ce = sum(
-            nn.functional.cross_entropy(logits[:, o[i] : o[i + 1]], cats[:, i])
-            for i in range(len(self.codec.discrete))
-        ) / len(self.codec.discrete)
-        return ce + numeric_weight * (values - nums).abs().mean()
-
-    @torch.no_grad()
-    def predict(self, *inputs) -> tuple[np.ndarray, np.ndarray]:
-        was = self.training
-        self.eval()
-        logits, values = self(*inputs)
-        self.train(was)
-        o = self.codec.offsets
-        probs = torch.cat(
-            [logits[:, o[i] : o[i + 1]].softmax(-1) for i in range(len(self.codec.discrete))],
-            dim=-1,
-        )
-        return probs.numpy(), values.numpy()
-
-
 @dataclass
 class ReaderConfig:
     n_classes: int = 75
@@ -664,30 +648,15 @@ class DesignReader(_Heads):
     def __init__(self, config: ReaderConfig):
         super().__init__()
         self.config = c = config
-        self.body = nn.Sequential(
-            nn.Linear(c.in_dim, c.hidden),
-            nn.GELU(),
-            nn.Dropout(c.dropout),
-            nn.Linear(c.hidden, c.hidden),
-            nn.GELU(),
-            nn.Dropout(c.dropout),
-        )
+        self.body = _mlp(c.in_dim, c.hidden, c.dropout)
         self._heads(c, c.hidden)
 
     def forward(self, x: torch.Tensor):
         h = self.body(x)
         return self.logits(h), torch.sigmoid(self.values(h))
 
-    def save(self, folder) -> None:
-        from aipparel.model.planner import save_net
 
-        save_net(self, folder, self.WEIGHTS, self.CONFIG, half=True)
-
-    @classmethod
-    def load(cls, folder):
-        from aipparel.model.planner import load_net
-
-        return load_net(cls, ReaderConfig, folder, cls.WEIGHTS, cls.CONFIG)
+DesignReader.CONFIG_CLS = ReaderConfig
 
 
 @dataclass
@@ -715,14 +684,7 @@ class DesignEditor(_Heads):
     def __init__(self, config: EditorConfig):
         super().__init__()
         self.config = c = config
-        self.body = nn.Sequential(
-            nn.Linear(c.in_dim, c.hidden),
-            nn.GELU(),
-            nn.Dropout(c.dropout),
-            nn.Linear(c.hidden, c.hidden),
-            nn.GELU(),
-            nn.Dropout(c.dropout),
-        )
+        self.body = _mlp(c.in_dim, c.hidden, c.dropout)
         self._heads(c, c.hidden)
         self.gate = nn.Linear(c.hidden, c.n_numeric)
         self.keep_option = nn.Parameter(torch.full((c.n_logits,), 4.0))
@@ -738,16 +700,8 @@ class DesignEditor(_Heads):
         values = src_values + gate * (torch.sigmoid(self.values(h)) - src_values)
         return logits, values
 
-    def save(self, folder) -> None:
-        from aipparel.model.planner import save_net
 
-        save_net(self, folder, self.WEIGHTS, self.CONFIG, half=True)
-
-    @classmethod
-    def load(cls, folder):
-        from aipparel.model.planner import load_net
-
-        return load_net(cls, EditorConfig, folder, cls.WEIGHTS, cls.CONFIG)
+DesignEditor.CONFIG_CLS = EditorConfig
 
 
 def source_codes(codec: DesignCodec, probs: np.ndarray, values: np.ndarray) -> np.ndarray:

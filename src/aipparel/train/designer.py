@@ -26,7 +26,6 @@ import json
 import math
 import os
 import time
-import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -43,7 +42,7 @@ from aipparel.model.designer import (
 )
 from aipparel.model.planner import PlannerConfig
 from aipparel.model.tasks import TASKS
-from aipparel.train.planner import PlannerData, _split_data, planner_data
+from aipparel.train.planner import PlannerData, planner_data, split_or_none
 
 __all__ = ["DESIGN_TASKS", "train_designer"]
 
@@ -89,9 +88,9 @@ def _with_plans(planner, data: PlannerData, rows: np.ndarray, batch: int = 2048)
             data.rest[k] = plan_input(data.rest[k], plan)
 
 
-def _batch(data: PlannerData, cats, nums, idx):
+def _loss_of(net: Designer, data: PlannerData, cats, nums, idx):
     img, rest, _, _ = data.batch(idx)
-    return img, rest, torch.from_numpy(cats[idx]), torch.from_numpy(nums[idx])
+    return net.loss(img, rest, cats=torch.from_numpy(cats[idx]), nums=torch.from_numpy(nums[idx]))
 
 
 def _loss(net: Designer, data, cats, nums, pick, batch: int = 1024) -> float:
@@ -100,7 +99,7 @@ def _loss(net: Designer, data, cats, nums, pick, batch: int = 1024) -> float:
     with torch.no_grad():
         for start in range(0, len(pick), batch):
             idx = pick[start : start + batch]
-            total += float(net.loss(*_batch(data, cats, nums, idx))) * len(idx)
+            total += float(_loss_of(net, data, cats, nums, idx)) * len(idx)
     return total / max(len(pick), 1)
 
 
@@ -157,16 +156,13 @@ def train_designer(
     splits = {}
     for split in ("train", "validation"):
         log(f"{split}: reading the samples and their cached features")
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            try:
-                data = _split_data(model, shards, split, feature_cache)
-            except ValueError:
-                if split == "train":
-                    raise
-                log("validation: no samples; the training split is scored instead")
-                splits[split] = splits["train"]
-                continue
+        data = split_or_none(model, shards, split, feature_cache)
+        if data is None:
+            if split == "train":
+                raise ValueError(f"train: no samples in {[str(s) for s in shards]}")
+            log("validation: no samples; the training split is scored instead")
+            splits[split] = splits["train"]
+            continue
         pdata = planner_data(data, pconfig, log)
         cats, nums = _targets(data, codec)
         keep = np.flatnonzero(np.isin(pdata.tasks, DESIGN_TASKS))
@@ -199,7 +195,7 @@ def train_designer(
         order = tkeep[rng.permutation(len(tkeep))]
         losses = []
         for start in range(0, len(order), batch_size):
-            loss = net.loss(*_batch(train, tc, tn, order[start : start + batch_size]))
+            loss = _loss_of(net, train, tc, tn, order[start : start + batch_size])
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -336,12 +332,7 @@ def train_design_edits(
     parts = {}
     for split in ("train", "validation"):
         log(f"{split}: reading the garments, their edits and the instructions' features")
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            try:
-                data = _split_data(model, shards, split, feature_cache)
-            except ValueError:
-                data = None
+        data = split_or_none(model, shards, split, feature_cache)
         if data is None or "edit" not in data.tasks:
             if split == "train":
                 raise ValueError(f"train: no edit pairs in {[str(s) for s in shards]}")

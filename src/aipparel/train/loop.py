@@ -420,7 +420,9 @@ def train(
     if cfg.model.loop_starts and tok.starts is None:
         from aipparel.tokenizer.starts import LoopStarts
 
-        garments = list(split_garments(cfg.data.shards, cfg.data.train_split, cfg.data.skip_flagged))
+        garments = list(
+            split_garments(cfg.data.shards, cfg.data.train_split, cfg.data.skip_flagged)
+        )
         tok.starts = LoopStarts.fit(garments)
         if acc.is_main_process:
             print(

@@ -179,6 +179,16 @@ def _evaluate(planner: Planner, data: PlannerData, batch: int = 1024) -> dict:
     return out
 
 
+def split_or_none(model, shards, split: str, feature_cache) -> TrainingData | None:
+    """:func:`_split_data` without its warnings; None where the split has no sample."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            return _split_data(model, shards, split, feature_cache)
+        except ValueError:
+            return None
+
+
 def _split_data(model, shards, split: str, feature_cache) -> TrainingData:
     """A split's samples with ``model``'s encoders and the caches beside ``shards``."""
     from aipparel.train.loop import feature_folder
