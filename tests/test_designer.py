@@ -184,3 +184,22 @@ def test_the_plan_goes_where_an_edits_source_panels_go() -> None:
     assert np.array_equal(got[:-3], as_source[:-3])  # text, then the panels and edges
     assert np.array_equal(got[-3:], rest[-3:])  # the flags say no source
     assert plan_input(rest, None) is rest
+
+
+def test_train_designer_answers_bad_input_in_one_line(tiny_model_dir, tmp_path) -> None:
+    from aipparel.data.dataset import build_dataset
+
+    data = tmp_path / "ds"
+    build_dataset(data, num=3, seed=4, edits_per_garment=0, image_size=64)
+    r = runner.invoke(
+        app, ["train-planner", str(tiny_model_dir), "--data", str(data), "--only", "nope"]
+    )
+    assert r.exit_code != 0 and "not one of" in r.output and "Traceback" not in r.output
+    model_dir = tmp_path / "m"
+    shutil.copytree(tiny_model_dir, model_dir)
+    r = runner.invoke(
+        app, ["train-planner", str(model_dir), "--data", str(data), "--only", "design-edits"]
+    )
+    assert r.exit_code != 0, r.output
+    assert "no edit pairs" in r.output.strip().splitlines()[-1]
+    assert "Traceback" not in r.output

@@ -1147,13 +1147,12 @@ def train_planner_command(
         _quiet_transformers()
         keeper()
         return
-    if only == "designer":
-        from aipparel.train.designer import REPORT as DESIGNER_REPORT
-        from aipparel.train.designer import train_designer
 
+    def trained(fn):
+        """``fn(model, data, ...)`` with this command's options; bad data fails in one line."""
         _quiet_transformers()
         try:
-            r = train_designer(
+            return fn(
                 model,
                 data,
                 epochs=epochs,
@@ -1164,6 +1163,12 @@ def train_planner_command(
             )
         except ValueError as err:
             _fail(f"train-planner: {err}")
+
+    if only == "designer":
+        from aipparel.train.designer import REPORT as DESIGNER_REPORT
+        from aipparel.train.designer import train_designer
+
+        r = trained(train_designer)
         built = ", ".join(f"{t} {v.get('built', 0)}%" for t, v in r["validation"].items())
         typer.echo(
             f"garment designer saved in {model} ({r['parameters']:,} parameters, "
@@ -1174,19 +1179,7 @@ def train_planner_command(
     if only == "design-edits":
         from aipparel.train.designer import train_design_edits
 
-        _quiet_transformers()
-        try:
-            e = train_design_edits(
-                model,
-                data,
-                epochs=epochs,
-                batch_size=batch_size,
-                lr=lr,
-                seed=seed,
-                log=lambda m: typer.echo(m, err=True),
-            )
-        except ValueError as err:
-            _fail(f"train-planner: {err}")
+        e = trained(train_design_edits)
         rv, ev = e["reader"]["validation"], e["editor"]["validation"]
         typer.echo(
             f"design reader and editor saved in {model} ({e['seconds']:.0f} s); validation: "
