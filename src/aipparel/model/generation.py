@@ -357,6 +357,7 @@ def generate(
     feed_forced=True,
     keep=True,
     design=True,
+    features=None,
 ):
     """See :meth:`AIpparelModel.generate`. ``stop_on_repeat`` (constrained
     decoding only): when the model finishes the name of a new panel with a name
@@ -384,6 +385,16 @@ def generate(
     a planned garment takes about half the steps. Greedy, the result is the same
     as one token a step; sampled, the same distribution (forced tokens draw no
     random numbers, so a seed's draws differ).
+
+    ``design``: where the model has a garment designer (:mod:`aipparel.model.designer`),
+    a prompt's answer is its design (sampled at ``temperature`` like the decoder)
+    where that keeps to the planner's plan (within ``PLAN_SLACK``; an edit's
+    exactly); the decoder writes the other prompts' plans, and the design is the
+    answer where the decoder's pattern does not validate. False: the decoder
+    writes every pattern.
+
+    ``features``: the encoders' (picture features, text features, text mask) of
+    these prompts where they are already computed (None: computed here).
     """
     device = next(model.parameters()).device
     tok = model.tokenizer
@@ -408,16 +419,19 @@ def generate(
     grammar = _grammar(model) if constrained else None
     states = [grammar.start(in_prompt=True) for _ in range(b)] if grammar else None
 
-    text_features = text_mask = None
-    if getattr(model, "text_tower", None) is not None and any(
-        p.text_positions is not None for p in prompts
-    ):
-        if texts is None or len(texts) != b:
-            raise ValueError("prompts with <text> placeholders need their texts (texts=[...])")
-        text_features, text_mask = model.text_tower(list(texts))
-    encoder_features = None
-    if pixel_values is not None and getattr(model, "vision", None) is not None:
-        encoder_features = model.vision(pixel_values.to(device))
+    if features is not None:
+        encoder_features, text_features, text_mask = features
+    else:
+        text_features = text_mask = None
+        if getattr(model, "text_tower", None) is not None and any(
+            p.text_positions is not None for p in prompts
+        ):
+            if texts is None or len(texts) != b:
+                raise ValueError("prompts with <text> placeholders need their texts (texts=[...])")
+            text_features, text_mask = model.text_tower(list(texts))
+        encoder_features = None
+        if pixel_values is not None and getattr(model, "vision", None) is not None:
+            encoder_features = model.vision(pixel_values.to(device))
     if design and (
         getattr(model, "designer", None) is not None
         or getattr(model, "design_editor", None) is not None
@@ -472,6 +486,11 @@ def generate(
                     feed_forced,
                     keep,
                     design=False,
+                    features=(
+                        None if encoder_features is None else encoder_features[rest],
+                        None if text_features is None else text_features[rest],
+                        None if text_mask is None else text_mask[rest],
+                    ),
                 )
                 for i, g in zip(rest, more, strict=True):
                     structural = [q for q in g.problems if getattr(q, "structural", True)]
