@@ -454,6 +454,7 @@ def designed(
     ``plans``: the garment planner's plans (``"auto"``: this model's planner's,
     where it has one), which the designer reads and its candidates are held to
     (:func:`build_design`). Returns (patterns, the plans used or None)."""
+    from aipparel.model.generation import plans_for
     from aipparel.model.planner import plan_inputs, pooled_text
 
     designer = getattr(model, "designer", None)
@@ -461,6 +462,9 @@ def designed(
     editor = getattr(model, "design_editor", None)
     out = [None] * len(prompts)
     rng = np.random.default_rng(seed)
+    if isinstance(plans, str):
+        plans = plans_for(model, prompts, encoder_features, text_features, text_mask)
+    structural = tuple(designer.config.structural) if designer is not None else ()
 
     def pooled(i):
         if text_features is None or prompts[i].text_positions is None:
@@ -472,12 +476,6 @@ def designed(
             probs, values = _sampled(codec, probs, values, temperature, rng)
         plan = None if plans is None else plans[i]
         return build_design(codec, probs, values, plan=plan, structural=structural)[1]
-
-    from aipparel.model.generation import plans_for
-
-    if isinstance(plans, str):
-        plans = plans_for(model, prompts, encoder_features, text_features, text_mask)
-    structural = tuple(designer.config.structural) if designer is not None else ()
 
     rows, imgs, rests, edits = [], [], [], []
     for i, p in enumerate(prompts):
