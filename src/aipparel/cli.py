@@ -1194,16 +1194,7 @@ def train_planner_command(
             f"split's stitches reproduced from their true plans; report {model / REPORT}"
         )
         return
-    _quiet_transformers()
-    report = train_planner(
-        model,
-        data,
-        epochs=epochs,
-        batch_size=batch_size,
-        lr=lr,
-        seed=seed,
-        log=lambda m: typer.echo(m, err=True),
-    )
+    report = trained(train_planner)
     v = report["validation"]["all"]
     typer.echo(
         f"planner saved in {model} ({report['parameters']:,} parameters, {report['seconds']:.0f} s); "

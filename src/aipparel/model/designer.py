@@ -477,11 +477,13 @@ def designed(
         plan = None if plans is None else plans[i]
         return build_design(codec, probs, values, plan=plan, structural=structural)[1]
 
-    rows, imgs, rests, edits = [], [], [], []
+    rows, imgs, rests, edits, edit_texts = [], [], [], [], []
     for i, p in enumerate(prompts):
         if p.source_span is not None:
-            if reader is not None and editor is not None and pooled(i) is not None:
+            text = pooled(i) if reader is not None and editor is not None else None
+            if text is not None:
                 edits.append(i)
+                edit_texts.append(text)
             continue
         if designer is None:
             continue
@@ -515,7 +517,7 @@ def designed(
         codes = np.stack(
             [source_codes(reader.codec, probs[k], values[k]) for k in range(len(edits))]
         )
-        texts = np.stack([pooled(i) for i in edits]).astype(np.float32)
+        texts = np.stack(edit_texts).astype(np.float32)
         probs, values = editor.predict(torch.from_numpy(texts), torch.from_numpy(codes))
         kept = _kept(model, texts, sources)
         for k, i in enumerate(edits):

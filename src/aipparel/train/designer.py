@@ -42,7 +42,7 @@ from aipparel.model.designer import (
 )
 from aipparel.model.planner import PlannerConfig
 from aipparel.model.tasks import TASKS
-from aipparel.train.planner import PlannerData, planner_data, split_or_none
+from aipparel.train.planner import PlannerData, planner_data, pooled_texts, split_or_none
 
 __all__ = ["DESIGN_TASKS", "train_designer"]
 
@@ -349,15 +349,7 @@ def train_design_edits(
             if (k + 1) % 2000 == 0:
                 log(f"  {split}: {k + 1}/{len(rows)} garments read")
         where = {r: k for k, r in enumerate(rows)}
-        texts = sorted({data.text_of("edit", s) for s in data.pools["edit"]})
-        pooled = {}
-        for start in range(0, len(texts), 1024):
-            part = texts[start : start + 1024]
-            f, mask = data.encoded_texts(part)
-            from aipparel.model.planner import pooled_text
-
-            for j, t in enumerate(part):
-                pooled[t] = pooled_text(f[j][mask[j]].numpy())
+        pooled = pooled_texts(data, sorted({data.text_of("edit", s) for s in data.pools["edit"]}))
         edits = [(where[s.row], pooled[data.text_of("edit", s)], s) for s in data.pools["edit"]]
         ecats, enums = [], []
         for _, _, s in edits:

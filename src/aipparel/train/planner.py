@@ -45,6 +45,7 @@ __all__ = [
     "PlannerData",
     "count_stitches",
     "planner_data",
+    "pooled_texts",
     "recount_stitches",
     "score_plans",
     "score_stitch_plans",
@@ -86,6 +87,20 @@ class PlannerData:
         )
 
 
+def pooled_texts(data: TrainingData, texts: Sequence[str], log=None) -> dict[str, np.ndarray]:
+    """Per text its :func:`pooled_text` of the sentence encoder's token states
+    (cached beside the shards), 1,024 texts at a time."""
+    out: dict[str, np.ndarray] = {}
+    for start in range(0, len(texts), 1024):
+        part = texts[start : start + 1024]
+        feats, mask = data.encoded_texts(part)
+        for j, t in enumerate(part):
+            out[t] = pooled_text(feats[j][mask[j]].numpy())
+        if log is not None:
+            log(f"  text features {min(start + 1024, len(texts))}/{len(texts)}")
+    return out
+
+
 def planner_data(
     data: TrainingData, config: PlannerConfig, log: Callable[[str], None] = print
 ) -> PlannerData:
@@ -114,12 +129,7 @@ def planner_data(
                 if (t := data.text_of(task, s)) is not None
             }
         )
-        for start in range(0, len(wanted_texts), 1024):
-            part = wanted_texts[start : start + 1024]
-            feats, mask = data.encoded_texts(part)
-            for j, t in enumerate(part):
-                texts[t] = pooled_text(feats[j][mask[j]].numpy())
-            log(f"  text features {min(start + 1024, len(wanted_texts))}/{len(wanted_texts)}")
+        texts = pooled_texts(data, wanted_texts, log)
     tasks, image_index, rest, present, edges, items = [], [], [], [], [], []
     for task in data.tasks:
         for s in data.pools[task]:
