@@ -227,3 +227,82 @@ def test_built_skirt_renders(tmp_path: Path):
     p = build(_design(flare_skirt={"cut": {"add": True, "place": -0.3}}))
     out = render_file(p, tmp_path / "skirt.png", names=True, stitches=True)
     assert out.stat().st_size > 1000
+
+
+def test_read_parameters_are_those_that_draw_the_pattern(reference_records):
+    """A numeric parameter the builder does not read, set to the other end of its
+    range, leaves GarmentCode's designs' patterns exactly as they were; known
+    cases read what they should."""
+    from aipparel.garments import read_parameters
+
+    numeric = [p for p in SPACE if p.numeric]
+    checked = 0
+    seen_pants = seen_sleeveless = False
+    for rec in reference_records[:40]:
+        design = SPACE.to_values(rec["design"], complete=True)
+        try:
+            base = build(design)
+        except GarmentError:
+            continue
+        read = read_parameters(design)
+        meta = design["meta"]
+        assert {"meta.upper", "meta.wb", "meta.bottom"} <= read
+        if meta["bottom"] == "Pants":
+            seen_pants = True
+            assert "pants.length" in read and "skirt.length" not in read
+        if meta["upper"] is not None and design["sleeve"]["sleeveless"]:
+            if not design["left"]["enable_asym"]:
+                seen_sleeveless = True
+                assert "sleeve.length" not in read
+                # a tee's length is its own; a fitted bodice ends at the waist
+                assert ("shirt.length" in read) == (meta["upper"] == "Shirt")
+        if checked >= 150:
+            continue
+        flat = SPACE.to_flat(design, complete=True)
+        for p in numeric:
+            if p.path in read:
+                continue
+            lo, hi = p.range
+            other = dict(flat)
+            v = hi if flat[p.path] < (lo + hi) / 2 else lo
+            other[p.path] = int(v) if p.type == "int" else float(v)
+            try:
+                again = build(SPACE.nest(other))
+            except GarmentError:
+                continue
+            assert again.same_as(base, tol=0.0), (rec["id"], p.path)
+            checked += 1
+    assert checked >= 150 and seen_pants and seen_sleeveless
+
+
+def test_build_accepted_moves_refused_measures_to_the_nearest_accepted():
+    """GarmentCode's sampler refuses some measures for a bottom worn alone; the
+    nearest design it accepts keeps the parts and changes only those measures."""
+    from aipparel.garments.builder import build_accepted
+
+    base = SPACE.to_values({"meta": {"upper": None, "wb": "StraightWB", "bottom": "Skirt2"}})
+    gathered = SPACE.nest({**SPACE.to_flat(base, complete=True),
+                           "skirt.ruffle": 1.5, "waistband.waist": 1.6})  # fmt: skip
+    with pytest.raises(GarmentError, match="waistband without ease"):
+        build(gathered)
+    d, pattern = build_accepted(gathered)
+    assert d["waistband"]["waist"] == 1.0 and d["skirt"]["ruffle"] == 1.5
+    assert sorted(pattern.panels) == sorted(build(d).panels)
+    assert gathered["waistband"]["waist"] == 1.6  # the caller's design is left as it was
+
+    flat = SPACE.to_flat(base, complete=True)
+    flared = SPACE.nest({**flat, "meta.bottom": "SkirtCircle", "meta.wb": None,
+                         "flare-skirt.length": 0.9, "flare-skirt.suns": 0.9})  # fmt: skip
+    with pytest.raises(GarmentError, match="slide off"):
+        build(flared)
+    d, _ = build_accepted(flared)
+    assert d["meta"]["wb"] is None
+    assert d["flare-skirt"]["length"] == 0.5 and d["flare-skirt"]["suns"] == 0.75
+
+    ok = SPACE.nest({**flat, "skirt.ruffle": 1.0})
+    d, pattern = build_accepted(ok)
+    assert d == SPACE.to_values(ok) and pattern.same_as(build(ok), tol=0.0)
+    # a refusal that no measure can answer is raised as it is
+    empty = SPACE.nest({**flat, "meta.bottom": None, "meta.wb": None})
+    with pytest.raises(GarmentError, match="no upper garment and no bottom"):
+        build_accepted(empty)

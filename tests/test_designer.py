@@ -128,6 +128,15 @@ def test_train_designer_learns_a_tiny_build_and_generation_uses_it(
     model_dir = tmp_path / "m"
     shutil.copytree(tiny_model_dir, model_dir)
     r = runner.invoke(
+        app, ["train-planner", str(model_dir), "--data", str(data), "--only", "picture-reader",
+              "--epochs", "3", "--batch-size", "4"],
+    )  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert "picture reader saved" in r.output
+    pr = json.loads((model_dir / "picture_reader_report.json").read_text())
+    assert pr["train_pictures"] > 0 and len(pr["history"]) == 3
+    assert not (model_dir / "picture_reader.resume.pt").exists()
+    r = runner.invoke(
         app, ["train-planner", str(model_dir), "--data", str(data), "--only", "designer",
               "--epochs", "80", "--batch-size", "8", "--lr", "3e-3"],
     )  # fmt: skip
@@ -142,8 +151,15 @@ def test_train_designer_learns_a_tiny_build_and_generation_uses_it(
     report = json.loads((model_dir / "designer_report.json").read_text())
     assert report["train_samples"] > 0
     m = AIpparelModel.from_pretrained(model_dir)
-    assert m.designer is not None
+    assert m.designer is not None and m.picture_reader is not None
+    assert m.designer.config.picture_dim == m.picture_reader.config.dim
     row = next(iter(read_dataset(data, split="train")))
+    # a picture: the designer reads the picture reader's features beside the encoder's
+    png = tmp_path / "front.png"
+    png.write_bytes(row.front_png)
+    (gi,) = generate(image=png, model=m)
+    assert gi.valid, gi.findings
+    assert sorted(gi.pattern.panels) == sorted(build(row.design).panels)
     (g,) = generate(row.description, model=m)
     assert g.valid, g.findings
     assert sorted(g.pattern.panels) == sorted(build(row.design).panels)

@@ -1090,7 +1090,9 @@ def train_planner_command(
         ..., "--data", help="built dataset folders (their train and validation splits)"
     ),
     epochs: int = typer.Option(12, "--epochs", help="passes over the training samples"),
-    batch_size: int = typer.Option(256, "--batch-size"),
+    batch_size: int | None = typer.Option(
+        None, "--batch-size", help="samples a step (default: 256, the picture reader 128)"
+    ),
     lr: float = typer.Option(2e-3, "--lr", help="peak learning rate (cosine decay)"),
     seed: int = typer.Option(0, "--seed"),
     only: str | None = typer.Option(
@@ -1101,7 +1103,9 @@ def train_planner_command(
         "edit leaves alone); designer: only train the garment designer (design "
         "parameters from a picture or a text, built into a pattern); design-edits: "
         "only train the design reader and editor (an edit's source design and "
-        "its result); the rest is left as it is",
+        "its result); picture-reader: only train the picture reader (design "
+        "features of a picture, which the designer trained after it reads); the "
+        "rest is left as it is",
     ),
 ) -> None:
     """Train MODEL's garment planner (which panels, how many edges each) on the
@@ -1116,10 +1120,11 @@ def train_planner_command(
     for folder in data:
         if not (folder / "data").is_dir():
             _fail(f"--data: {folder} is not a built dataset (no data/ folder)")
-    if epochs < 1 or batch_size < 1 or lr <= 0:
+    if epochs < 1 or (batch_size is not None and batch_size < 1) or lr <= 0:
         _fail("--epochs and --batch-size must be >= 1 and --lr > 0")
-    if only not in (None, "stitches", "keeper", "designer", "design-edits"):
-        _fail(f"--only: {only!r} is not one of stitches, keeper, designer, design-edits")
+    onlies = ("stitches", "keeper", "designer", "design-edits", "picture-reader")
+    if only is not None and only not in onlies:
+        _fail(f"--only: {only!r} is not one of {', '.join(onlies)}")
     from aipparel.train.planner import (
         KEEPER_REPORT,
         REPORT,
@@ -1152,11 +1157,12 @@ def train_planner_command(
         """``fn(model, data, ...)`` with this command's options; bad data fails in one line."""
         _quiet_transformers()
         try:
+            sizes = {} if batch_size is None else {"batch_size": batch_size}
             return fn(
                 model,
                 data,
                 epochs=epochs,
-                batch_size=batch_size,
+                **sizes,
                 lr=lr,
                 seed=seed,
                 log=lambda m: typer.echo(m, err=True),
@@ -1174,6 +1180,18 @@ def train_planner_command(
             f"garment designer saved in {model} ({r['parameters']:,} parameters, "
             f"{r['seconds']:.0f} s); validation designs built into valid patterns: {built}; "
             f"report {model / DESIGNER_REPORT}"
+        )
+        return
+    if only == "picture-reader":
+        from aipparel.train.picture_reader import PICTURE_REPORT, train_picture_reader
+
+        r = trained(train_picture_reader)
+        v = r["validation"]
+        typer.echo(
+            f"picture reader saved in {model} ({r['parameters']:,} parameters, "
+            f"{r['seconds']:.0f} s); validation: {v['discrete']}% of options, error on the "
+            f"measures a garment uses {v['used_mae']} (the training mean's {v['mean_mae']}); "
+            f"retrain the designer (--only designer) to read it; report {model / PICTURE_REPORT}"
         )
         return
     if only == "design-edits":

@@ -1,7 +1,7 @@
 """Garments: GarmentCode's design parameter space, random designs, bodies and the builder."""
 
 from aipparel.garments.body import MEAN_ALL, BodyError, default_body, load_body, make_body
-from aipparel.garments.builder import GarmentError, build
+from aipparel.garments.builder import GarmentError, build, read_parameters
 from aipparel.garments.design import (
     PARAM_TYPES,
     DesignError,
@@ -20,6 +20,7 @@ __all__ = [
     "default_body",
     "load_body",
     "make_body",
+    "read_parameters",
     "DEFAULT_EXCLUSION",
     "PARAM_TYPES",
     "DesignError",

@@ -98,8 +98,63 @@ def _kind(value: Any) -> str:
 
 def copy_values(design: Mapping) -> dict:
     """A copy of a design in values form (nested dicts of plain values): what
-    ``copy.deepcopy`` gives for it, at a fraction of the cost."""
+    ``copy.deepcopy`` gives for it, at a fraction of the cost. A
+    :class:`ReadRecorder`'s copy records its reads in the same set."""
+    if isinstance(design, ReadRecorder):
+        return design.copy()
     return {k: copy_values(v) if isinstance(v, dict) else v for k, v in design.items()}
+
+
+class ReadRecorder(dict):
+    """A design in values form that notes the dotted path of every value read
+    from it (``d["sleeve"]["length"]`` adds ``"sleeve.length"`` to ``read``):
+    what the garment builder looked at. Unpacking or iterating one reads each
+    of its values, so a group copied whole counts as read."""
+
+    def __init__(self, design: Mapping, prefix: str = "", read: set[str] | None = None):
+        super().__init__(design)
+        self.prefix = prefix
+        self.read: set[str] = set() if read is None else read
+
+    def __getitem__(self, key):
+        value = dict.__getitem__(self, key)
+        if isinstance(value, ReadRecorder):
+            return value
+        path = f"{self.prefix}{key}"
+        if isinstance(value, Mapping):
+            value = ReadRecorder(value, path + ".", self.read)
+            dict.__setitem__(self, key, value)
+            return value
+        self.read.add(path)
+        return value
+
+    def get(self, key, default=None):
+        return self[key] if key in self else default
+
+    def __iter__(self):  # a defined __iter__ makes {**d} and dict(d) go through __getitem__
+        return iter(list(dict.keys(self)))
+
+    def items(self):
+        return [(k, self[k]) for k in dict.keys(self)]
+
+    def values(self):
+        return [self[k] for k in dict.keys(self)]
+
+    def copy(self) -> ReadRecorder:
+        """A deep copy that records in the same set, each group under its own path
+        (a group moved from elsewhere keeps the path it was read from)."""
+        return ReadRecorder(
+            {
+                k: v.copy()
+                if isinstance(v, ReadRecorder)
+                else copy_values(v)
+                if isinstance(v, dict)
+                else v
+                for k, v in dict.items(self)
+            },
+            self.prefix,
+            self.read,
+        )
 
 
 def same_value(a: Value, b: Any) -> bool:

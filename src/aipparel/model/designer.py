@@ -28,9 +28,12 @@ features.
   parameters that decide the panels (:func:`structural_parameters`), in order
   of likelihood, and takes the first valid one that has the planner's panels
   and edge counts (or the nearest). Generation
-  (:func:`aipparel.model.generation.generate`) answers with it where it has the
-  plan; elsewhere the decoder writes the plan, and the design is the answer
-  where the decoder's pattern does not validate.
+  (:func:`aipparel.model.generation.generate`) answers with it (an edit's only
+  where it has the plan); elsewhere the decoder writes the plan, and the design
+  is the answer where the decoder's pattern does not validate.
+- A picture is also read by the picture reader
+  (:mod:`aipparel.model.picture_reader`), whose features the designer reads
+  beside the encoders' where it was trained with them.
 
 The three networks are stored as float16 (read back as float32).
 """
@@ -67,13 +70,17 @@ __all__ = [
     "structural_parameters",
 ]
 
-#: a design at most this far from the planner's plan (:func:`plan_distance`: one
-#: panel's edge count) is generation's answer without the decoder; on the first
-#: 100 test pictures 0 gave Accuracy 68.7 and Panel L2 9.18 cm (paper protocol),
-#: 1 gave 69.1 and 9.08, and names alone 67.6 and 9.11. Not for an edit, whose
-#: plan reads the source's panels: on the first 100 test edits 0 gave 84.3 and
-#: 4.49 cm, 1 gave 83.9 and 4.67
-PLAN_SLACK = 1
+#: how far from the planner's plan (:func:`plan_distance`) a design may be and
+#: still be generation's answer without the decoder; None: any design that
+#: builds (the decoder writes only where none does). With the picture reader and
+#: the nearest accepted measures, on the first 100 validation samples a task
+#: (paper protocol) None against 1 gave Accuracy 69.6 / 67.7 and Panel L2 5.91 /
+#: 6.32 cm on pictures, 67.8 / 66.5 and 5.89 / 6.25 on picture + text, 25.8 /
+#: 24.2 and 14.48 / 15.10 on descriptions, 7.4 / 10.3 and 15.10 / 18.42 on
+#: occasions, in a half to a quarter of the time. An edit, whose plan reads the
+#: source's panels, always keeps to it exactly (0): on the first 100 test edits
+#: 0 gave 84.3 and 4.49 cm, 1 gave 83.9 and 4.67 (before the picture reader)
+PLAN_SLACK: int | None = None
 DESIGNER_WEIGHTS = "designer.safetensors"
 DESIGNER_CONFIG = "designer.json"
 
@@ -123,6 +130,18 @@ class DesignCodec:
             flat[p.path] = int(round(v)) if p.type == "int" else float(v)
         return self.space.nest(flat)
 
+    def used(self, design) -> np.ndarray:
+        """Per numeric parameter 1.0 where the builder reads it to draw ``design``
+        (:func:`aipparel.garments.read_parameters`), else 0.0: all ones for a design
+        it cannot build."""
+        from aipparel.garments import GarmentError, read_parameters
+
+        try:
+            read = read_parameters(design)
+        except GarmentError:
+            return np.ones(len(self.numeric), dtype=np.float32)
+        return np.array([p.path in read for p in self.numeric], dtype=np.float32)
+
     def split_logits(self, logits: np.ndarray) -> list[np.ndarray]:
         """(..., n_logits) -> per discrete parameter its (..., options) logits."""
         o = self.offsets
@@ -160,16 +179,21 @@ class _Heads(nn.Module):
         self.logits = nn.Linear(hidden, c.n_logits)
         self.values = nn.Linear(hidden, c.n_numeric)
 
-    def loss(self, *inputs, cats: torch.Tensor, nums: torch.Tensor, numeric_weight=4.0):
+    def loss(self, *inputs, cats: torch.Tensor, nums: torch.Tensor, used=None, numeric_weight=4.0):
         """Mean cross-entropy over the discrete parameters plus ``numeric_weight``
-        times the mean absolute error of the numeric ones (values in [0, 1])."""
+        times the mean absolute error of the numeric ones (values in [0, 1]);
+        ``used`` (B, n_numeric), where given: only over the values each garment's
+        pattern is drawn from (:meth:`DesignCodec.used`)."""
         logits, values = self(*inputs)
         o = self.codec.offsets
         ce = sum(
             nn.functional.cross_entropy(logits[:, o[i] : o[i + 1]], cats[:, i])
             for i in range(len(self.codec.discrete))
         ) / len(self.codec.discrete)
-        return ce + numeric_weight * (values - nums).abs().mean()
+        err = (values - nums).abs()
+        if used is None:
+            return ce + numeric_weight * err.mean()
+        return ce + numeric_weight * (err * used).sum() / used.sum().clamp(min=1.0)
 
     @torch.no_grad()
     def predict(self, *inputs) -> tuple[np.ndarray, np.ndarray]:
@@ -214,10 +238,19 @@ class DesignerConfig:
     structural: tuple[int, ...] = ()
     #: trained with the garment planner's plans in its input (:func:`plan_input`)
     reads_plan: bool = False
+    #: width of the picture reader's features it reads (0: none;
+    #: :class:`aipparel.model.picture_reader.PictureReader`)
+    picture_dim: int = 0
 
     @property
     def in_dim(self) -> int:
-        return self.image_cells * self.cell_dim + 2 * self.text_dim + 2 * self.n_classes + 3
+        return (
+            self.image_cells * self.cell_dim
+            + 2 * self.text_dim
+            + 2 * self.n_classes
+            + 3
+            + self.picture_dim
+        )
 
 
 class Designer(_Heads):
@@ -235,10 +268,17 @@ class Designer(_Heads):
         self.body = _mlp(c.in_dim, c.hidden, c.dropout)
         self._heads(c, c.hidden)
 
-    def forward(self, image: torch.Tensor, rest: torch.Tensor):
-        """``image`` (B, cells, image_dim), ``rest`` the planner's rest vector:
-        (option logits (B, n_logits), numeric values (B, n_numeric) in [0, 1])."""
-        x = torch.cat([self.cell(image).flatten(1), rest], dim=-1)
+    def forward(self, image: torch.Tensor, rest: torch.Tensor, picture=None):
+        """``image`` (B, cells, image_dim), ``rest`` the planner's rest vector,
+        ``picture`` (B, picture_dim) the picture reader's features (zeros for
+        none; None: all zeros): (option logits (B, n_logits), numeric values (B,
+        n_numeric) in [0, 1])."""
+        parts = [self.cell(image).flatten(1), rest]
+        if self.config.picture_dim:
+            if picture is None:
+                picture = rest.new_zeros((len(rest), self.config.picture_dim))
+            parts.append(picture)
+        x = torch.cat(parts, dim=-1)
         h = self.body(x)
         return self.logits(h), torch.sigmoid(self.values(h))
 
@@ -389,17 +429,20 @@ def build_design(codec: DesignCodec, probs, values, tries: int = 8, plan=None, s
     that builds into a valid pattern or, with a ``plan`` ((name, edge count)
     pairs, the garment planner's), the valid one nearest to it
     (:func:`plan_distance`; the more likely where two are as near), looking no
-    further once one matches it. (None, None, tries) where none builds."""
-    from aipparel.garments import GarmentError, build
+    further once one matches it. A candidate GarmentCode's sampler would refuse
+    for its measures is built as the nearest design it accepts
+    (:func:`aipparel.garments.builder.build_accepted`). (None, None, tries) where
+    none builds."""
+    from aipparel.garments import GarmentError
+    from aipparel.garments.builder import build_accepted
     from aipparel.pattern.validate import is_valid, validate
 
     used = 0
     chosen = None
     for cats, nums, _ in _candidates(codec, probs, values, tries, structural):
         used += 1
-        design = codec.decode(cats, nums)
-        try:
-            pattern = build(design)
+        try:  # a measure GarmentCode's sampler refuses is moved to the nearest it accepts
+            design, pattern = build_accepted(codec.decode(cats, nums))
         except GarmentError:
             continue
         if not (pattern.panels and is_valid(validate(pattern, warnings=False))):
@@ -440,6 +483,7 @@ def designed(
     temperature=0.0,
     seed=0,
     plans="auto",
+    pixel_values=None,
 ):
     """Per prompt the pattern the model's designer builds, or None: where the model
     has no designer (for an edit: no design reader and editor), or where no
@@ -453,7 +497,10 @@ def designed(
 
     ``plans``: the garment planner's plans (``"auto"``: this model's planner's,
     where it has one), which the designer reads and its candidates are held to
-    (:func:`build_design`). Returns (patterns, the plans used or None)."""
+    (:func:`build_design`). ``pixel_values``: the prompts' pictures as the image
+    encoder got them, for the model's picture reader where the designer reads
+    its features (:class:`aipparel.model.picture_reader.PictureReader`).
+    Returns (patterns, the plans used or None)."""
     from aipparel.model.generation import plans_for
     from aipparel.model.planner import plan_inputs, pooled_text
 
@@ -477,7 +524,15 @@ def designed(
         plan = None if plans is None else plans[i]
         return build_design(codec, probs, values, plan=plan, structural=structural)[1]
 
-    rows, imgs, rests, edits, edit_texts = [], [], [], [], []
+    pictures = None
+    if (
+        designer is not None
+        and designer.config.picture_dim
+        and getattr(model, "picture_reader", None) is not None
+        and pixel_values is not None
+    ):
+        pictures = model.picture_reader.embed_pixels(pixel_values.float().cpu()).numpy()
+    rows, imgs, rests, pics, edits, edit_texts = [], [], [], [], [], []
     for i, p in enumerate(prompts):
         if p.source_span is not None:
             text = pooled(i) if reader is not None and editor is not None else None
@@ -499,9 +554,16 @@ def designed(
         rows.append(i)
         imgs.append(img)
         rests.append(rest)
+        if designer.config.picture_dim:
+            pic = np.zeros(designer.config.picture_dim, dtype=np.float32)
+            if image is not None and pictures is not None:
+                pic = pictures[i]
+            pics.append(pic)
     if rows:
         probs, values = designer.predict(
-            torch.from_numpy(np.stack(imgs)), torch.from_numpy(np.stack(rests))
+            torch.from_numpy(np.stack(imgs)),
+            torch.from_numpy(np.stack(rests)),
+            torch.from_numpy(np.stack(pics)) if pics else None,
         )
         for k, i in enumerate(rows):
             out[i] = build(designer.codec, probs[k], values[k], i)

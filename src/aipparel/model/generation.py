@@ -388,10 +388,10 @@ def generate(
 
     ``design``: where the model has a garment designer (:mod:`aipparel.model.designer`),
     a prompt's answer is its design (sampled at ``temperature`` like the decoder)
-    where that keeps to the planner's plan (within ``PLAN_SLACK``; an edit's
-    exactly); the decoder writes the other prompts' plans, and the design is the
-    answer where the decoder's pattern does not validate. False: the decoder
-    writes every pattern.
+    where one builds (within ``PLAN_SLACK`` of the planner's plan where that is
+    set; an edit's only where it is the plan exactly); the decoder writes the
+    other prompts' plans, and the design is the answer where the decoder's
+    pattern does not validate. False: the decoder writes every pattern.
 
     ``features``: the encoders' (picture features, text features, text mask) of
     these prompts where they are already computed (None: computed here).
@@ -448,21 +448,21 @@ def generate(
             temperature,
             seed or 0,
             plans,
+            pixel_values=pixel_values,
         )
         if any(p is not None for p in built):
-            # a design that is the planner's plan (or, not for an edit, one edge count
-            # from it) is the answer; for the others the decoder writes the plan, and
-            # its pattern is taken where it is valid
-            sure = [
-                p is not None
-                and (
-                    planned is None
-                    or planned[i] is None
-                    or plan_distance(p, planned[i])
-                    <= (0 if prompts[i].source_span is not None else PLAN_SLACK)
-                )
-                for i, p in enumerate(built)
-            ]
+            # a design that builds is the answer (an edit's only where it is the
+            # plan); for the others the decoder writes the plan, and its pattern
+            # is taken where it is valid
+            def answers(i: int, p) -> bool:
+                slack = 0 if prompts[i].source_span is not None else PLAN_SLACK
+                if p is None:
+                    return False
+                if slack is None or planned is None or planned[i] is None:
+                    return True
+                return plan_distance(p, planned[i]) <= slack
+
+            sure = [answers(i, p) for i, p in enumerate(built)]
             results = [
                 Generated(p, [], "(designed)") if ok else None
                 for p, ok in zip(built, sure, strict=True)

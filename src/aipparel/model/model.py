@@ -174,6 +174,7 @@ class AIpparelModel(nn.Module):
         self.designer = None  # the garment designer (aipparel.model.designer), where saved
         self.design_reader = None  # an edit source's design (aipparel.model.designer)
         self.design_editor = None  # an edit's result design (aipparel.model.designer)
+        self.picture_reader = None  # design features of a picture (aipparel.model.picture_reader)
         self.text_projector = None
         self.text_token_id = None
         if self.config.text_encoder is not None:
@@ -504,7 +505,7 @@ class AIpparelModel(nn.Module):
             self.stitch_table.save(path)
         if getattr(self, "keeper", None) is not None:
             self.keeper.save(path)
-        for part in ("designer", "design_reader", "design_editor"):
+        for part in ("designer", "design_reader", "design_editor", "picture_reader"):
             if getattr(self, part, None) is not None:
                 getattr(self, part).save(path)
         cfg = asdict(self.config)
@@ -565,11 +566,13 @@ class AIpparelModel(nn.Module):
             keeper.requires_grad_(False)
             model.keeper = keeper
         from aipparel.model.designer import DesignEditor, Designer, DesignReader
+        from aipparel.model.picture_reader import PictureReader
 
         for part, cls in (
             ("designer", Designer),
             ("design_reader", DesignReader),
             ("design_editor", DesignEditor),
+            ("picture_reader", PictureReader),
         ):
             net = cls.load(path)
             if net is not None:

@@ -42,18 +42,31 @@ from aipparel.model.designer import (
 )
 from aipparel.model.planner import PlannerConfig
 from aipparel.model.tasks import TASKS
-from aipparel.train.planner import PlannerData, planner_data, pooled_texts, split_or_none
+from aipparel.train.planner import (
+    PlannerData,
+    planner_data,
+    pooled_texts,
+    split_or_none,
+    warmup_cosine,
+)
 
 __all__ = ["DESIGN_TASKS", "train_designer"]
 
 REPORT = "designer_report.json"
+#: the design editor's numeric loss weighs a measure the edit changes this much
+#: more than one it keeps: with the same weight (one changed measure among ~16
+#: used ones) its gates stayed shut for sleeve, bodice and skirt lengths, and
+#: "make the sleeves longer" kept the source's sleeves
+CHANGED_WEIGHT = 15.0
 DESIGN_TASKS = ("image", "description", "occasion", "image_text")
 _PARTS = ("meta.upper", "meta.wb", "meta.bottom")
 
 
-def _targets(data, codec: DesignCodec) -> tuple[np.ndarray, np.ndarray]:
-    """Per sample of ``planner_data(data)`` (the same order) the answer's design codes."""
-    cats, nums = [], []
+def _targets(data, codec: DesignCodec, used: bool = False):
+    """Per sample of ``planner_data(data)`` (the same order) the answer's design
+    codes; with ``used`` also the numeric parameters its pattern is drawn from
+    (:meth:`DesignCodec.used`, once per design)."""
+    cats, nums, masks, seen = [], [], [], {}
     for task in data.tasks:
         for s in data.pools[task]:
             row = data.rows[s.row]
@@ -61,7 +74,45 @@ def _targets(data, codec: DesignCodec) -> tuple[np.ndarray, np.ndarray]:
             c, n = codec.encode(design)
             cats.append(c)
             nums.append(n)
-    return np.stack(cats), np.stack(nums).astype(np.float32)
+            if used:
+                key = (s.row, s.edit if task == "edit" else None)
+                if key not in seen:
+                    seen[key] = codec.used(design)
+                masks.append(seen[key])
+    out = np.stack(cats), np.stack(nums).astype(np.float32)
+    return (*out, np.stack(masks)) if used else out
+
+
+def _with_pictures(reader, data, pdata: PlannerData, log, batch: int = 256) -> None:
+    """``pdata.pictures``: per picture of ``pdata.images`` (the same index) the
+    picture reader's features, float16."""
+    rows: dict[int, int] = {}
+    k = 0
+    for task in data.tasks:
+        for s in data.pools[task]:
+            if pdata.image_index[k] >= 0:
+                rows[int(pdata.image_index[k])] = s.row
+            k += 1
+    pictures = np.zeros((len(pdata.images), reader.config.dim), dtype=np.float16)
+    order = sorted(rows)
+    for start in range(0, len(order), batch):
+        part = order[start : start + batch]
+        feats = reader.embed_pixels(data.pixels([rows[i] for i in part]))
+        pictures[part] = feats.numpy().astype(np.float16)
+        log(f"  picture reader features {min(start + batch, len(order))}/{len(order)}")
+    pdata.pictures = pictures
+
+
+def _pictures(data: PlannerData, idx: np.ndarray):
+    """The picture reader's features of samples ``idx`` (zeros without a picture), or None."""
+    pictures = getattr(data, "pictures", None)
+    if pictures is None:
+        return None
+    where = data.image_index[idx]
+    out = np.zeros((len(idx), pictures.shape[1]), dtype=np.float32)
+    has = where >= 0
+    out[has] = pictures[where[has]].astype(np.float32)
+    return torch.from_numpy(out)
 
 
 def _garments(shards, split: str, n: int):
@@ -88,25 +139,32 @@ def _with_plans(planner, data: PlannerData, rows: np.ndarray, batch: int = 2048)
             data.rest[k] = plan_input(data.rest[k], plan)
 
 
-def _loss_of(net: Designer, data: PlannerData, cats, nums, idx):
+def _loss_of(net: Designer, data: PlannerData, cats, nums, used, idx):
     img, rest, _, _ = data.batch(idx)
-    return net.loss(img, rest, cats=torch.from_numpy(cats[idx]), nums=torch.from_numpy(nums[idx]))
+    return net.loss(
+        img,
+        rest,
+        _pictures(data, idx),
+        cats=torch.from_numpy(cats[idx]),
+        nums=torch.from_numpy(nums[idx]),
+        used=torch.from_numpy(used[idx]),
+    )
 
 
-def _loss(net: Designer, data, cats, nums, pick, batch: int = 1024) -> float:
+def _loss(net: Designer, data, cats, nums, used, pick, batch: int = 1024) -> float:
     net.eval()
     total = 0.0
     with torch.no_grad():
         for start in range(0, len(pick), batch):
             idx = pick[start : start + batch]
-            total += float(_loss_of(net, data, cats, nums, idx)) * len(idx)
+            total += float(_loss_of(net, data, cats, nums, used, idx)) * len(idx)
     return total / max(len(pick), 1)
 
 
-def _scores(net: Designer, data, cats, nums, pick, build_n: int) -> dict:
+def _scores(net: Designer, data, cats, nums, used, pick, build_n: int) -> dict:
     codec = net.codec
     img, rest, _, _ = data.batch(pick)
-    probs, values = net.predict(img, rest)
+    probs, values = net.predict(img, rest, _pictures(data, pick))
     parts = codec.split_logits(probs)
     guess = np.stack([p.argmax(-1) for p in parts], axis=1)
     part_cols = [i for i, p in enumerate(codec.discrete) if p.path in _PARTS]
@@ -117,6 +175,10 @@ def _scores(net: Designer, data, cats, nums, pick, build_n: int) -> dict:
         ),
         "discrete": round(100 * float((guess == cats[pick]).mean()), 1),
         "numeric_mae": round(float(np.abs(values - nums[pick]).mean()), 4),
+        "used_mae": round(
+            float((np.abs(values - nums[pick]) * used[pick]).sum() / max(used[pick].sum(), 1.0)),
+            4,
+        ),
     }
     built = first = 0
     n = min(build_n, len(pick))
@@ -150,6 +212,7 @@ def train_designer(
 
     t0 = time.time()
     model = AIpparelModel.from_pretrained(model_dir)
+    reader = getattr(model, "picture_reader", None)
     cells = model.config.n_image_tokens if model.vision is not None else 1
     pconfig = PlannerConfig(image_cells=max(int(cells), 1))
     codec = DesignCodec()
@@ -164,14 +227,19 @@ def train_designer(
             splits[split] = splits["train"]
             continue
         pdata = planner_data(data, pconfig, log)
-        cats, nums = _targets(data, codec)
+        log(f"{split}: the designs and the measures each garment uses")
+        cats, nums, used = _targets(data, codec, used=True)
         keep = np.flatnonzero(np.isin(pdata.tasks, DESIGN_TASKS))
         if model.planner is not None:
             log(f"{split}: the planner's plans")
             _with_plans(model.planner, pdata, keep)
-        splits[split] = (pdata, cats, nums, keep)
+        if reader is not None and data.features is not None:
+            log(f"{split}: the picture reader's features")
+            _with_pictures(reader, data, pdata, log)
+        splits[split] = (pdata, cats, nums, used, keep)
         log(f"{split}: {len(keep)} samples")
-    (train, tc, tn, tkeep), (val, vc, vn, vkeep) = splits["train"], splits["validation"]
+    (train, tc, tn, tu, tkeep) = splits["train"]
+    (val, vc, vn, vu, vkeep) = splits["validation"]
     torch.manual_seed(seed)
     net = Designer(
         DesignerConfig(
@@ -179,15 +247,13 @@ def train_designer(
             n_logits=codec.n_logits,
             n_numeric=len(codec.numeric),
             reads_plan=model.planner is not None,
+            picture_dim=reader.config.dim if getattr(train, "pictures", None) is not None else 0,
         )
     )
     opt = torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=weight_decay)
     steps = math.ceil(len(tkeep) / batch_size)
     total = epochs * steps
-    sched = torch.optim.lr_scheduler.LambdaLR(
-        opt,
-        lambda k: min(1.0, (k + 1) / 100) * 0.5 * (1 + math.cos(math.pi * min(k, total) / total)),
-    )
+    sched = warmup_cosine(opt, total)
     rng = np.random.default_rng(seed)
     best, best_state, history = math.inf, None, []
     for epoch in range(epochs):
@@ -195,13 +261,13 @@ def train_designer(
         order = tkeep[rng.permutation(len(tkeep))]
         losses = []
         for start in range(0, len(order), batch_size):
-            loss = _loss_of(net, train, tc, tn, order[start : start + batch_size])
+            loss = _loss_of(net, train, tc, tn, tu, order[start : start + batch_size])
             opt.zero_grad()
             loss.backward()
             opt.step()
             sched.step()
             losses.append(float(loss.detach()))
-        vloss = _loss(net, val, vc, vn, vkeep)
+        vloss = _loss(net, val, vc, vn, vu, vkeep)
         history.append({"epoch": epoch + 1, "loss": float(np.mean(losses)), "validation": vloss})
         log(f"epoch {epoch + 1}/{epochs}: loss {np.mean(losses):.4f}, validation {vloss:.4f}")
         if vloss < best:
@@ -217,7 +283,7 @@ def train_designer(
     for task in DESIGN_TASKS:
         pick = vkeep[val.tasks[vkeep] == task]
         if len(pick):
-            scores[task] = _scores(net, val, vc, vn, pick, build_n)
+            scores[task] = _scores(net, val, vc, vn, vu, pick, build_n)
             log(f"validation {task}: {scores[task]}")
     net.save(model_dir)
     report = {
@@ -244,15 +310,15 @@ def train_designer(
 # --------------------------------------------------------------------------- edits
 
 
-def _fit(net, inputs, cats, nums, train_idx, val_idx, epochs, batch_size, lr, seed, log, what):
-    """AdamW with warm-up and cosine decay; the best validation epoch's weights kept."""
+def _fit(
+    net, inputs, cats, nums, used, train_idx, val_idx, epochs, batch_size, lr, seed, log, what
+):
+    """AdamW with warm-up and cosine decay, the numeric error over the measures each
+    answer uses (``used``); the best validation epoch's weights kept."""
     torch.manual_seed(seed)
     opt = torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=1e-4)
     total = epochs * math.ceil(len(train_idx) / batch_size)
-    sched = torch.optim.lr_scheduler.LambdaLR(
-        opt,
-        lambda k: min(1.0, (k + 1) / 100) * 0.5 * (1 + math.cos(math.pi * min(k, total) / total)),
-    )
+    sched = warmup_cosine(opt, total)
     rng = np.random.default_rng(seed)
 
     def batch(idx):
@@ -260,6 +326,7 @@ def _fit(net, inputs, cats, nums, train_idx, val_idx, epochs, batch_size, lr, se
             [torch.from_numpy(x[idx]) for x in inputs],
             torch.from_numpy(cats[idx]),
             torch.from_numpy(nums[idx]),
+            torch.from_numpy(used[idx]),
         )
 
     best, best_state, history = math.inf, None, []
@@ -268,8 +335,8 @@ def _fit(net, inputs, cats, nums, train_idx, val_idx, epochs, batch_size, lr, se
         order = train_idx[rng.permutation(len(train_idx))]
         losses = []
         for start in range(0, len(order), batch_size):
-            x, c, n = batch(order[start : start + batch_size])
-            loss = net.loss(*x, cats=c, nums=n)
+            x, c, n, u = batch(order[start : start + batch_size])
+            loss = net.loss(*x, cats=c, nums=n, used=u)
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -279,8 +346,8 @@ def _fit(net, inputs, cats, nums, train_idx, val_idx, epochs, batch_size, lr, se
         with torch.no_grad():
             vl = []
             for start in range(0, len(val_idx), 2048):
-                x, c, n = batch(val_idx[start : start + 2048])
-                vl.append(float(net.loss(*x, cats=c, nums=n)) * len(x[0]))
+                x, c, n, u = batch(val_idx[start : start + 2048])
+                vl.append(float(net.loss(*x, cats=c, nums=n, used=u)) * len(x[0]))
         vloss = sum(vl) / max(len(val_idx), 1)
         history.append({"epoch": epoch + 1, "loss": float(np.mean(losses)), "validation": vloss})
         log(
@@ -293,12 +360,14 @@ def _fit(net, inputs, cats, nums, train_idx, val_idx, epochs, batch_size, lr, se
     return history
 
 
-def _code_scores(codec, probs, values, cats, nums) -> dict:
+def _code_scores(codec, probs, values, cats, nums, used) -> dict:
     guess = np.stack([p.argmax(-1) for p in codec.split_logits(probs)], axis=1)
+    err = np.abs(values - nums)
     return {
         "discrete": round(100 * float((guess == cats).mean()), 2),
         "all_discrete": round(100 * float((guess == cats).all(1).mean()), 1),
-        "numeric_mae": round(float(np.abs(values - nums).mean()), 4),
+        "numeric_mae": round(float(err.mean()), 4),
+        "used_mae": round(float((err * used).sum() / max(float(used.sum()), 1.0)), 4),
     }
 
 
@@ -340,30 +409,37 @@ def train_design_edits(
             parts[split] = parts["train"]
             break
         rows = sorted({s.row for s in data.pools["edit"]})
-        feats, rcats, rnums = [], [], []
+        feats, rcats, rnums, rused = [], [], [], []
         for k, r in enumerate(rows):
             feats.append(pattern_features(data._pattern(r)))
             c, n = codec.encode(data.rows[r].design)
             rcats.append(c)
             rnums.append(n)
+            rused.append(codec.used(data.rows[r].design))
             if (k + 1) % 2000 == 0:
                 log(f"  {split}: {k + 1}/{len(rows)} garments read")
         where = {r: k for k, r in enumerate(rows)}
         pooled = pooled_texts(data, sorted({data.text_of("edit", s) for s in data.pools["edit"]}))
         edits = [(where[s.row], pooled[data.text_of("edit", s)], s) for s in data.pools["edit"]]
-        ecats, enums = [], []
-        for _, _, s in edits:
-            c, n = codec.encode(data.rows[s.row].edits[s.edit]["edited_design"])
+        ecats, enums, eused = [], [], []
+        for k, _, s in edits:
+            edited = data.rows[s.row].edits[s.edit]["edited_design"]
+            c, n = codec.encode(edited)
             ecats.append(c)
             enums.append(n)
+            used = codec.used(edited)
+            changed = (np.abs(n - rnums[k]) > 1e-6) & (used > 0)
+            eused.append(used + CHANGED_WEIGHT * changed)
         parts[split] = {
             "features": np.stack(feats),
             "cats": np.stack(rcats),
             "nums": np.stack(rnums).astype(np.float32),
+            "used": np.stack(rused).astype(np.float32),
             "source": np.array([k for k, _, _ in edits]),
             "text": np.stack([t for _, t, _ in edits]).astype(np.float32),
             "ecats": np.stack(ecats),
             "enums": np.stack(enums).astype(np.float32),
+            "eused": np.stack(eused).astype(np.float32),
         }
         log(f"{split}: {len(rows)} garments, {len(edits)} edits")
     tr, va = parts["train"], parts["validation"]
@@ -371,12 +447,12 @@ def train_design_edits(
     reader = DesignReader(ReaderConfig(n_logits=codec.n_logits, n_numeric=len(codec.numeric)))
     cat = lambda key: np.concatenate([tr[key], va[key]])  # noqa: E731
     reader_history = _fit(
-        reader, [cat("features")], cat("cats"), cat("nums"),
+        reader, [cat("features")], cat("cats"), cat("nums"), cat("used"),
         np.arange(n_tr), np.arange(n_tr, n_tr + n_va), epochs, batch_size, lr, seed, log, "reader",
     )  # fmt: skip
     with torch.no_grad():
         probs, values = reader.predict(torch.from_numpy(va["features"]))
-    reader_scores = _code_scores(codec, probs, values, va["cats"], va["nums"])
+    reader_scores = _code_scores(codec, probs, values, va["cats"], va["nums"], va["used"])
     log(f"reader, validation garments: {reader_scores}")
 
     def truth_codes(p):
@@ -390,13 +466,23 @@ def train_design_edits(
     editor = DesignEditor(EditorConfig(n_logits=codec.n_logits, n_numeric=len(codec.numeric)))
     e_tr, e_va = len(tr["source"]), len(va["source"])
     editor_history = _fit(
-        editor, [cat("text"), src_all], cat("ecats"), cat("enums"),
+        editor, [cat("text"), src_all], cat("ecats"), cat("enums"), cat("eused"),
         np.arange(e_tr), np.arange(e_tr, e_tr + e_va), epochs, batch_size, lr, seed, log, "editor",
     )  # fmt: skip
     read = np.stack([source_codes(codec, probs[k], values[k]) for k in range(n_va)])
     with torch.no_grad():
         ep, ev = editor.predict(torch.from_numpy(va["text"]), torch.from_numpy(read[va["source"]]))
-    editor_scores = _code_scores(codec, ep, ev, va["ecats"], va["enums"])
+    editor_scores = _code_scores(
+        codec, ep, ev, va["ecats"], va["enums"], (va["eused"] > 0).astype(np.float32)
+    )
+    changed = va["eused"] > 1.0  # the measures each edit changes
+    editor_scores["changed_mae"] = round(
+        float(np.abs(ev - va["enums"])[changed].mean()) if changed.any() else 0.0, 4
+    )
+    src_values = va["nums"][va["source"]]
+    editor_scores["changed_mae_kept"] = round(  # had it kept the source's value
+        float(np.abs(src_values - va["enums"])[changed].mean()) if changed.any() else 0.0, 4
+    )
     log(f"editor, validation edits (sources as read): {editor_scores}")
     reader.save(model_dir)
     editor.save(model_dir)

@@ -51,9 +51,21 @@ __all__ = [
     "score_stitch_plans",
     "train_keeper",
     "train_planner",
+    "warmup_cosine",
 ]
 
 REPORT = "planner_report.json"
+
+
+def warmup_cosine(opt, total: int, warmup: int = 100):
+    """The small networks' schedule: linear warm-up over ``warmup`` steps, then
+    cosine decay to 0 at step ``total``."""
+    return torch.optim.lr_scheduler.LambdaLR(
+        opt,
+        lambda k: (
+            min(1.0, (k + 1) / warmup) * 0.5 * (1 + math.cos(math.pi * min(k, total) / total))
+        ),
+    )
 
 
 class PlannerData:
@@ -267,10 +279,7 @@ def train_planner(
     opt = torch.optim.AdamW(planner.parameters(), lr=lr, weight_decay=weight_decay)
     steps_per_epoch = math.ceil(len(train) / batch_size)
     total = epochs * steps_per_epoch
-    sched = torch.optim.lr_scheduler.LambdaLR(
-        opt,
-        lambda k: min(1.0, (k + 1) / 100) * 0.5 * (1 + math.cos(math.pi * min(k, total) / total)),
-    )
+    sched = warmup_cosine(opt, total)
     rng = np.random.default_rng(seed)
     best, best_state, history = -1.0, None, []
     bce = torch.nn.BCEWithLogitsLoss()
@@ -433,13 +442,7 @@ def _keeper_arrays(data: TrainingData, config, log: Callable[[str], None]):
 
     samples = list(data.pools.get("edit", []))
     texts = sorted({data.text_of("edit", s) for s in samples})
-    pooled: dict[str, np.ndarray] = {}
-    for start in range(0, len(texts), 1024):
-        part = texts[start : start + 1024]
-        feats, mask = data.encoded_texts(part)
-        for j, t in enumerate(part):
-            pooled[t] = pooled_text(feats[j][mask[j]].numpy())
-        log(f"  instruction features {min(start + 1024, len(texts))}/{len(texts)}")
+    pooled = pooled_texts(data, texts, log)
     index = {n: i for i, n in enumerate(config.classes)}
     xs, ys = [], []
     for s in samples:

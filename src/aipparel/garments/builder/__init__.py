@@ -214,6 +214,89 @@ def build(design: Any, body: Mapping | str | os.PathLike | None = None) -> Patte
     return build_values(_values(design), body)
 
 
+#: the bottoms' length parameters, shortened by :func:`build_accepted` where a
+#: garment reaches below the floor
+_LENGTHS = {
+    "Pants": ("pants", "length"),
+    "Skirt2": ("skirt", "length"),
+    "SkirtCircle": ("flare-skirt", "length"),
+    "AsymmSkirtCircle": ("flare-skirt", "length"),
+    "SkirtManyPanels": ("flare-skirt", "length"),
+    "PencilSkirt": ("pencil-skirt", "length"),
+    "SkirtLevels": ("levels-skirt", "length"),
+}
+
+
+def _accepted(d: dict, message: str) -> bool:
+    """Change ``d`` (values form) as little as GarmentCode's sampler rule that
+    ``message`` names needs; False where no change of measures can satisfy it."""
+    meta, band = d["meta"], d["waistband"]
+    if "needs a waistband without ease" in message:
+        if meta["wb"] is not None and band["waist"] > 1.0:
+            band["waist"] = 1.0
+        else:
+            d["skirt"]["ruffle"] = 1.0
+        return True
+    if "without a fitted waistband would slide off" in message:
+        if meta["wb"] is not None:
+            band["waist"] = 1.0
+            band["width"] = max(band["width"], 0.3)
+        else:
+            group = "levels-skirt" if meta["bottom"] == "SkirtLevels" else "flare-skirt"
+            d[group]["length"] = min(d[group]["length"], 0.5)
+            d["flare-skirt"]["suns"] = min(d["flare-skirt"]["suns"], 0.75)
+        return True
+    bottom = meta["bottom"]
+    if bottom == "GodetSkirt":  # the base's length
+        bottom = d["godet-skirt"]["base"]
+    if "reaches below the floor" in message and bottom in _LENGTHS:
+        group, key = _LENGTHS[bottom]
+        d[group][key] *= 0.85
+        return True
+    return False
+
+
+def build_accepted(
+    design: Any, body: Mapping | str | os.PathLike | None = None, tries: int = 4
+) -> tuple[dict, Pattern]:
+    """(design, pattern): ``design`` built, or where GarmentCode's sampler refuses
+    it for a rule about measures, the nearest design it accepts: a waistband
+    without ease under a gathered or a heavy flared skirt (a wider one under the
+    latter), a flared skirt without a waistband no longer than half and no
+    fuller than 0.75 suns, a bottom shortened by 15% at a time (at most
+    ``tries`` changes) where the garment reaches below the floor. The parts and
+    options stay as they are. Raises the last GarmentError where that fails."""
+    from aipparel.garments.design import copy_values
+
+    d = copy_values(_values(design))
+    for k in range(tries + 1):
+        try:
+            return d, build_values(d, body)
+        except GarmentError as err:
+            if k == tries or not _accepted(d, str(err)):
+                raise
+    raise AssertionError("unreachable")
+
+
+def read_parameters(design: Any, body: Mapping | str | os.PathLike | None = None) -> set[str]:
+    """The dotted paths of the design parameters the builder reads to draw the
+    pattern of ``design`` (its panels, seams and darts; not the sampler's
+    refusals): the others (a sleeve's for a sleeveless top, the pants' for a
+    skirt) leave the pattern as it is. Raises GarmentError where it cannot be built."""
+    from aipparel.garments.design import ReadRecorder
+
+    d = ReadRecorder(_values(design))
+    try:
+        b = load_body(body) if isinstance(body, (str, os.PathLike)) else make_body(body)
+    except BodyError as err:
+        raise GarmentError(f"invalid body: {err}") from None
+    try:
+        assemble(b, d)
+    except (ValueError, ZeroDivisionError, FloatingPointError) as err:
+        raise GarmentError(f"rejected: geometry cannot be built ({err})") from None
+    return set(d.read)
+
+
 def build_values(d: Mapping, body: Mapping | str | os.PathLike | None = None) -> Pattern:
     """:func:`build` for a design already in the complete values form that
     :meth:`DesignSpace.to_values` returns (what the sampler draws), which is
@@ -258,8 +341,10 @@ __all__ = [
     "GarmentError",
     "assemble",
     "build",
+    "build_accepted",
     "build_values",
     "check_design",
     "clear_memos",
     "implemented",
+    "read_parameters",
 ]
