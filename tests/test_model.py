@@ -335,6 +335,42 @@ def test_save_and_reload_is_bit_identical(tmp_path):
         np.testing.assert_array_equal(x.params, y.params)
 
 
+def test_a_deferred_backbone_is_read_when_first_used_and_decodes_the_same(tmp_path):
+    from aipparel.model.model import DeferredBackbone
+
+    tok = _tok()
+    model = build_model(tok, hidden=32, layers=2, heads=2)
+    with torch.no_grad():
+        for p in model.parameters():
+            p.add_(torch.randn_like(p) * 0.01)
+    model.eval()
+    path = model.save_pretrained(tmp_path / "m")
+    eager = AIpparelModel.from_pretrained(path)
+    lazy = AIpparelModel.from_pretrained(path, defer_backbone=True)
+    assert isinstance(lazy.backbone, DeferredBackbone) and not lazy.backbone.loaded
+    assert not any(k.startswith("backbone.") for k in lazy.state_dict())  # nothing read yet
+    lazy.to(torch.float64)  # where the model goes, the backbone follows when read
+    lazy.to(torch.float32)
+    prompts = _prompts(tok, 2)
+    for x, y in zip(
+        eager.generate(prompts, max_new_tokens=40),
+        lazy.generate(prompts, max_new_tokens=40),
+        strict=True,
+    ):
+        assert x.ids.tolist() == y.ids.tolist()
+        np.testing.assert_array_equal(x.params, y.params)
+    assert lazy.backbone.loaded and not lazy.backbone.training
+    assert lazy.backbone.config.hidden_size == 32  # the language model's own attributes
+    a = eager.state_dict()
+    b = {k.replace("backbone.model.", "backbone."): v for k, v in lazy.state_dict().items()}
+    assert set(a) == set(b) and all(torch.equal(a[k], b[k]) for k in a)
+    # saving a deferred model writes the same folder back
+    again = AIpparelModel.from_pretrained(
+        AIpparelModel.from_pretrained(path, defer_backbone=True).save_pretrained(tmp_path / "n")
+    )
+    assert all(torch.equal(v, again.state_dict()[k]) for k, v in a.items())
+
+
 def test_loading_a_plain_causal_lm_folder_as_backbone(tmp_path):
     from transformers import AutoModelForCausalLM
 

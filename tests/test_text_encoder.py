@@ -109,3 +109,35 @@ def test_save_and_reload_with_the_text_encoder(tok, tmp_path) -> None:
     (b,) = loaded.generate([prompt], max_new_tokens=60, texts=[text], seed=0, temperature=1.0)
     assert a.ids.tolist() == b.ids.tolist()
     assert np.allclose(a.params, b.params)
+
+
+def test_the_encoder_gives_transformers_bert_states() -> None:
+    """PyTorch's layers with the package's weights give transformers' BertModel
+    states and word pieces: the same encoder, read without transformers' model
+    classes (seconds at every start)."""
+    from transformers import AutoModel, AutoTokenizer
+
+    from aipparel.model.text_encoder import FrozenMiniLM, _model_dir
+
+    texts = [
+        "Loose short-sleeved tee with a round neck",
+        "something for a beach walk",
+        "",
+        "Café crème, naïve façade: a ½-length skirt 👗 " * 12,  # truncated at 32
+    ]
+    ours = FrozenMiniLM(max_tokens=32)
+    path = str(_model_dir())
+    reference_tok = AutoTokenizer.from_pretrained(path, local_files_only=True)
+    reference = AutoModel.from_pretrained(path, local_files_only=True).eval()
+    enc = reference_tok(texts, padding=True, truncation=True, max_length=32, return_tensors="pt")
+    with torch.no_grad():
+        want = reference(**enc).last_hidden_state
+    states, mask = ours(texts)
+    assert torch.equal(mask, enc["attention_mask"].bool())
+    assert [ours.count(t) for t in texts] == enc["attention_mask"].sum(1).tolist()
+    assert mask.sum(1).tolist()[2:] == [2, 32]  # [CLS] [SEP] alone; truncated
+    err = (states - want).abs()[mask].max().item()
+    assert err < 1e-4, err
+    # a text's states do not depend on what it is batched with
+    alone, _ = ours(texts[:1])
+    assert torch.allclose(alone[0], states[0][: alone.shape[1]], atol=1e-5)

@@ -74,10 +74,9 @@ def _growing_cache():
 
 def _grammar(model) -> PatternGrammar:
     g = getattr(model, "_grammar_cache", None)
-    if g is None or g.vocab_size != model.backbone.get_input_embeddings().weight.shape[0]:
-        g = PatternGrammar(
-            model.tokenizer, vocab_size=model.backbone.get_input_embeddings().weight.shape[0]
-        )
+    n_vocab = len(model.tokenizer.text)  # the model keeps its embeddings at this size
+    if g is None or g.vocab_size != n_vocab:
+        g = PatternGrammar(model.tokenizer, vocab_size=n_vocab)
         model._grammar_cache = g
     return g
 

@@ -98,6 +98,56 @@ def init_new_embeddings(backbone, n_old: int) -> None:
             emb.weight[n_old:] = emb.weight[:n_old].mean(dim=0, keepdim=True)
 
 
+class DeferredBackbone(nn.Module):
+    """A saved causal LM read from its folder the first time something uses it.
+
+    Importing transformers' model classes takes seconds, and most answers of the
+    shipped model are designs that never run the decoder, so
+    :meth:`AIpparelModel.from_pretrained` with ``defer_backbone=True`` (what
+    ``aipparel generate`` uses) puts this in the backbone's place. Any attribute
+    of the language model (``get_input_embeddings``, ``config``, a call) loads it
+    and hands it on; it then lives here as ``.model``, on the device and in the
+    floating type this module was last moved to, in its training mode.
+    """
+
+    def __init__(self, folder: str | os.PathLike, dtype=None):
+        super().__init__()
+        folder = Path(folder)
+        cfg = json.loads((folder / "config.json").read_text())
+        self.folder = folder
+        self.dtype_on_load = dtype
+        self.vocab_size = int(cfg["vocab_size"])
+        self.hidden_size = int(cfg["hidden_size"])
+        # moves with .to(...) and .half(), so that a later load goes where the model went
+        self.register_buffer("_anchor", torch.zeros(0), persistent=False)
+
+    @property
+    def loaded(self) -> bool:
+        return "model" in self._modules
+
+    def load(self) -> nn.Module:
+        if not self.loaded:
+            net = _load_backbone(self.folder, "AutoModelForCausalLM", self.dtype_on_load)
+            anchor = self._anchor
+            net = net.to(anchor.device)
+            if self.dtype_on_load is None and anchor.dtype != torch.float32:
+                net = net.to(anchor.dtype)
+            net.train(self.training)
+            self._modules["model"] = net
+        return self._modules["model"]
+
+    def forward(self, *args, **kwargs):
+        return self.load()(*args, **kwargs)
+
+    def __getattr__(self, name: str):
+        try:
+            return super().__getattr__(name)
+        except AttributeError:
+            if name.startswith("_") or name in ("model", "folder"):
+                raise
+            return getattr(self.load(), name)
+
+
 class AIpparelModel(nn.Module):
     def __init__(
         self,
@@ -110,13 +160,22 @@ class AIpparelModel(nn.Module):
         super().__init__()
         self.tokenizer = tokenizer  # a PatternTokenizer
         n_vocab = len(tokenizer.text)
-        n_old = backbone.get_input_embeddings().weight.shape[0]
-        if n_old != n_vocab:
-            backbone.resize_token_embeddings(n_vocab, mean_resizing=False)
-            if init_new_tokens and n_vocab > n_old:
-                init_new_embeddings(backbone, n_old)
+        deferred = isinstance(backbone, DeferredBackbone) and not backbone.loaded
+        if deferred:
+            if backbone.vocab_size != n_vocab:
+                raise ValueError(
+                    f"{backbone.folder}: {backbone.vocab_size} token embeddings for a "
+                    f"vocabulary of {n_vocab}"
+                )
+            d = backbone.hidden_size
+        else:
+            n_old = backbone.get_input_embeddings().weight.shape[0]
+            if n_old != n_vocab:
+                backbone.resize_token_embeddings(n_vocab, mean_resizing=False)
+                if init_new_tokens and n_vocab > n_old:
+                    init_new_embeddings(backbone, n_old)
+            d = backbone.get_input_embeddings().weight.shape[1]
         self.backbone = backbone
-        d = backbone.get_input_embeddings().weight.shape[1]
         self.config = config or AIpparelConfig(
             hidden_size=d, backbone_class=type(backbone).__name__
         )
@@ -218,9 +277,13 @@ class AIpparelModel(nn.Module):
     # ------------------------------------------------------------------ parts
     @property
     def is_llava(self) -> bool:
+        if isinstance(self.backbone, DeferredBackbone):
+            return False  # only a causal LM is deferred
         return hasattr(self.backbone, "get_image_features")
 
     def freeze_vision(self) -> None:
+        if isinstance(self.backbone, DeferredBackbone):
+            return  # a causal LM has no vision parts
         inner = getattr(self.backbone, "model", self.backbone)
         for name in ("vision_tower", "multi_modal_projector"):
             part = getattr(inner, name, None)
@@ -275,7 +338,8 @@ class AIpparelModel(nn.Module):
         if edge.any():
             p, m = params[edge].to(dtype), param_mask[edge]
             end = torch.where(m[:, 0:1], p[:, 0:2], self.origin.to(dtype))
-            out[edge] = self.edge_embed(quantize_torch(end, *EDGE_RANGE))
+            # under autocast the MLPs answer in bf16: the buffer keeps the weights' type
+            out[edge] = self.edge_embed(quantize_torch(end, *EDGE_RANGE)).to(dtype)
         move = ids == self.move_id
         if move.any():
             p = params[move].to(dtype)
@@ -283,7 +347,7 @@ class AIpparelModel(nn.Module):
                 [quantize_torch(p[:, 0:3], *EDGE_RANGE), quantize_torch(p[:, 3:7], *QUAT_RANGE)],
                 dim=-1,
             )
-            out[move] = self.move_embed(q)
+            out[move] = self.move_embed(q).to(dtype)
         return out
 
     def embed(
@@ -514,9 +578,14 @@ class AIpparelModel(nn.Module):
         return path
 
     @classmethod
-    def from_pretrained(cls, path: str | os.PathLike, torch_dtype=None) -> AIpparelModel:
+    def from_pretrained(
+        cls, path: str | os.PathLike, torch_dtype=None, defer_backbone: bool = False
+    ) -> AIpparelModel:
+        """``defer_backbone``: a causal-LM backbone is read when first used
+        (:class:`DeferredBackbone`), not here; for inference, where the garment
+        designer answers most prompts without it. Training needs it loaded (its
+        parameters are not among the model's until then)."""
         from safetensors.torch import load_file
-        from transformers import AutoModelForCausalLM, AutoTokenizer
 
         from aipparel.tokenizer.commands import PatternTokenizer
         from aipparel.tokenizer.starts import LoopStarts
@@ -526,25 +595,16 @@ class AIpparelModel(nn.Module):
         if not (path / CONFIG_NAME).exists():
             raise FileNotFoundError(f"{path}: no {CONFIG_NAME} (not a saved AIpparel model)")
         cfg = AIpparelConfig(**json.loads((path / CONFIG_NAME).read_text()))
-        text = AutoTokenizer.from_pretrained(str(path / "tokenizer"), local_files_only=True)
         tok = PatternTokenizer(
-            text, NormStats.load(path / "stats.json"), cfg.stitch_seed, LoopStarts.load(path)
+            _text_tokenizer(path / "tokenizer"),
+            NormStats.load(path / "stats.json"),
+            cfg.stitch_seed,
+            LoopStarts.load(path),
         )
-        if cfg.backbone_class == "LlavaForConditionalGeneration":
-            from transformers import LlavaForConditionalGeneration as Loader
+        if defer_backbone and cfg.backbone_class != "LlavaForConditionalGeneration":
+            backbone = DeferredBackbone(path / "backbone", torch_dtype)
         else:
-            Loader = AutoModelForCausalLM  # noqa: N806
-        from transformers.utils import logging as hf_logging
-
-        bars = hf_logging.is_progress_bar_enabled()
-        hf_logging.disable_progress_bar()  # "Loading weights" for a local folder says nothing
-        try:
-            backbone = Loader.from_pretrained(
-                str(path / "backbone"), local_files_only=True, dtype=torch_dtype
-            )
-        finally:
-            if bars:
-                hf_logging.enable_progress_bar()
+            backbone = _load_backbone(path / "backbone", cfg.backbone_class, torch_dtype)
         model = cls(backbone, tok, cfg, init_new_tokens=False)
         state = load_file(str(path / HEADS_NAME))
         for name in model._own_parts():
@@ -580,6 +640,37 @@ class AIpparelModel(nn.Module):
                 setattr(model, part, net)
         model.eval()
         return model
+
+
+def _text_tokenizer(folder: Path):
+    """The saved text tokenizer; one of the tokenizers library's own is read by
+    its class, which spares AutoTokenizer's look-up of the model classes (about
+    a second at every start)."""
+    try:
+        kind = json.loads((folder / "tokenizer_config.json").read_text()).get("tokenizer_class")
+    except (OSError, ValueError):
+        kind = None
+    if kind in ("TokenizersBackend", "PreTrainedTokenizerFast"):
+        from transformers import PreTrainedTokenizerFast as Loader
+    else:
+        from transformers import AutoTokenizer as Loader  # noqa: N813
+    return Loader.from_pretrained(str(folder), local_files_only=True)
+
+
+def _load_backbone(folder: Path, backbone_class: str, dtype):
+    from transformers.utils import logging as hf_logging
+
+    if backbone_class == "LlavaForConditionalGeneration":
+        from transformers import LlavaForConditionalGeneration as Loader
+    else:
+        from transformers import AutoModelForCausalLM as Loader  # noqa: N813
+    bars = hf_logging.is_progress_bar_enabled()
+    hf_logging.disable_progress_bar()  # "Loading weights" for a local folder says nothing
+    try:
+        return Loader.from_pretrained(str(folder), local_files_only=True, dtype=dtype)
+    finally:
+        if bars:
+            hf_logging.enable_progress_bar()
 
 
 def small_llama(

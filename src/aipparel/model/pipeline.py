@@ -78,7 +78,8 @@ def load_model(path: str | os.PathLike | None = None):
     if key not in _MODELS:
         if not (p / "aipparel_config.json").exists():
             raise GenerateError(f"{p}: not a saved AIpparel model (no aipparel_config.json)")
-        _MODELS[key] = AIpparelModel.from_pretrained(p)
+        # the decoder is read when a prompt needs it: the designer answers most
+        _MODELS[key] = AIpparelModel.from_pretrained(p, defer_backbone=True)
     return _MODELS[key]
 
 
