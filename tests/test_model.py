@@ -436,7 +436,7 @@ def test_frozen_pypi_image_encoder_on_a_llama(task):
     tok = _tok(image=True)
     model = _llama_with_efficientnet(tok)
     assert model.config.n_image_tokens == 4  # (64 / 32)^2
-    assert not any(p.requires_grad for p in model.vision.parameters())
+    assert not any(p.requires_grad for p in model.vision.net.parameters())
     _, batch = _batch(tok, [task] * 2, _variants()[:2], n_image_tokens=model.config.n_image_tokens)
     pixels = torch.rand(2, 3, 64, 64) * 2 - 1
     out = model(**batch, pixel_values=pixels)

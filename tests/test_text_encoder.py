@@ -55,7 +55,8 @@ def test_the_prompt_leaves_the_text_to_the_encoder(tok) -> None:
 
 def test_towers_are_frozen_and_left_out_of_checkpoints(tok) -> None:
     model = _model(tok)
-    assert not any(p.requires_grad for p in model.text_tower.parameters())
+    assert not any(p.requires_grad for p in model.text_tower.net.parameters())
+    assert sum(p.numel() for p in model.text_tower.parameters()) > 22_000_000  # read now
     assert all(p.requires_grad for p in model.text_projector.parameters())
     assert not any(k.startswith("text_tower.") for k in model.state_dict())
     # a checkpoint without the towers loads back (the towers come with their package)

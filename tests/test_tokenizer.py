@@ -245,3 +245,64 @@ def test_dresscode_layout_is_fixed_and_invertible():
     ]
     with pytest.raises(EncodeError, match="panel slots"):
         DressCodeTokenizer(build_text_tokenizer(), max_panels=3).encode(pattern)
+
+
+def test_a_saved_tokenizer_file_reads_as_transformers_reads_it(tmp_path):
+    """TokenizerFile (tokenizers alone) gives the Hugging Face tokenizer's ids,
+    texts, special tokens and sizes, on the shipped model's tokenizer and on a
+    freshly built one saved and read back, and saves a folder both read alike."""
+    from pathlib import Path
+
+    from transformers import PreTrainedTokenizerFast
+
+    from aipparel.model.prompts import add_image_token, add_text_token
+    from aipparel.tokenizer.text import TokenizerFile, add_pattern_tokens, read_text_tokenizer
+
+    built = build_text_tokenizer()
+    add_pattern_tokens(built)
+    built.save_pretrained(tmp_path / "built")
+    folders = [tmp_path / "built"]
+    shipped = Path(__file__).resolve().parents[1] / "models" / "aipparel-small" / "tokenizer"
+    if shipped.is_dir():
+        folders.append(shipped)
+    spec = flared_skirt().to_json(indent=None)[:400]
+    texts = ["", " ", "a midi skirt", "Loose tee, round neck!  ", "<image><text> x", spec,
+             "naïve café 👗 ½", "<pattern_cmd_LINE>skirt_front<stitch_tag_3>"]  # fmt: skip
+    for folder in folders:
+        ours, theirs = (
+            read_text_tokenizer(folder),
+            PreTrainedTokenizerFast.from_pretrained(str(folder), local_files_only=True),
+        )
+        assert isinstance(ours, TokenizerFile)
+        assert len(ours) == len(theirs) and ours.get_vocab() == theirs.get_vocab()
+        assert sorted(ours.all_special_ids) == sorted(theirs.all_special_ids)
+        for name in ("bos_token_id", "eos_token_id", "pad_token_id", "unk_token_id"):
+            assert getattr(ours, name) == getattr(theirs, name), name
+        for t in texts:
+            for special in (True, False):
+                ids = ours.encode(t, add_special_tokens=special)
+                assert ids == theirs.encode(t, add_special_tokens=special), (t, special)
+                for skip in (True, False):
+                    assert ours.decode(ids, skip_special_tokens=skip) == theirs.decode(
+                        ids, skip_special_tokens=skip
+                    )
+        every = list(range(len(ours)))
+        assert ours.decode(every) == theirs.decode(every)
+        assert ours.convert_tokens_to_ids(["<pattern_end>", "nope"]) == (
+            theirs.convert_tokens_to_ids(["<pattern_end>", "nope"])
+        )
+        # a token added after reading, saved, reads back the same both ways
+        add_image_token(ours), add_image_token(theirs), add_text_token(ours), add_text_token(theirs)
+        ours.add_special_tokens({"additional_special_tokens": ["<new>"]}, False)
+        theirs.add_special_tokens(
+            {"additional_special_tokens": ["<new>"]}, replace_extra_special_tokens=False
+        )
+        ours.save_pretrained(tmp_path / "again")
+        a = read_text_tokenizer(tmp_path / "again")
+        b = PreTrainedTokenizerFast.from_pretrained(str(tmp_path / "again"), local_files_only=True)
+        assert a.get_vocab() == b.get_vocab() == theirs.get_vocab()
+        assert (
+            sorted(a.all_special_ids) == sorted(b.all_special_ids) == sorted(theirs.all_special_ids)
+        )
+        assert a.encode("x <new> y") == b.encode("x <new> y") == theirs.encode("x <new> y")
+        PatternTokenizer(a)  # the pattern tokens are there

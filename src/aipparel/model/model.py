@@ -590,13 +590,14 @@ class AIpparelModel(nn.Module):
         from aipparel.tokenizer.commands import PatternTokenizer
         from aipparel.tokenizer.starts import LoopStarts
         from aipparel.tokenizer.stats import NormStats
+        from aipparel.tokenizer.text import read_text_tokenizer
 
         path = Path(path)
         if not (path / CONFIG_NAME).exists():
             raise FileNotFoundError(f"{path}: no {CONFIG_NAME} (not a saved AIpparel model)")
         cfg = AIpparelConfig(**json.loads((path / CONFIG_NAME).read_text()))
         tok = PatternTokenizer(
-            _text_tokenizer(path / "tokenizer"),
+            read_text_tokenizer(path / "tokenizer"),
             NormStats.load(path / "stats.json"),
             cfg.stitch_seed,
             LoopStarts.load(path),
@@ -640,21 +641,6 @@ class AIpparelModel(nn.Module):
                 setattr(model, part, net)
         model.eval()
         return model
-
-
-def _text_tokenizer(folder: Path):
-    """The saved text tokenizer; one of the tokenizers library's own is read by
-    its class, which spares AutoTokenizer's look-up of the model classes (about
-    a second at every start)."""
-    try:
-        kind = json.loads((folder / "tokenizer_config.json").read_text()).get("tokenizer_class")
-    except (OSError, ValueError):
-        kind = None
-    if kind in ("TokenizersBackend", "PreTrainedTokenizerFast"):
-        from transformers import PreTrainedTokenizerFast as Loader
-    else:
-        from transformers import AutoTokenizer as Loader  # noqa: N813
-    return Loader.from_pretrained(str(folder), local_files_only=True)
 
 
 def _load_backbone(folder: Path, backbone_class: str, dtype):

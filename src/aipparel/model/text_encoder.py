@@ -40,9 +40,10 @@ class _Bert(nn.Module):
 
     def __init__(self, cfg: dict):
         super().__init__()
-        if cfg.get("hidden_act", "gelu") != "gelu" or cfg.get(
-            "position_embedding_type", "absolute"
-        ) != "absolute":
+        if (
+            cfg.get("hidden_act", "gelu") != "gelu"
+            or cfg.get("position_embedding_type", "absolute") != "absolute"
+        ):
             raise ValueError("the sentence encoder must be a BERT with GELU and absolute positions")
         d, eps = cfg["hidden_size"], cfg["layer_norm_eps"]
         self.word = nn.Embedding(cfg["vocab_size"], d)
@@ -97,30 +98,43 @@ class _Bert(nn.Module):
 
 
 class FrozenMiniLM(nn.Module):
-    """Texts -> (states (B, T, 384), mask (B, T)); never trained, always in eval mode."""
+    """Texts -> (states (B, T, 384), mask (B, T)); never trained, always in eval mode.
+
+    The word pieces are read at once (a prompt counts its placeholders with
+    them); the network when a text is first encoded, on the device this module
+    was moved to (``.net`` reads it at once)."""
 
     def __init__(self, max_tokens: int = 64):
         super().__init__()
-        from safetensors.torch import load_file
         from tokenizers import Tokenizer
 
-        path = _model_dir()
         self.max_tokens = int(max_tokens)
-        tokenizer = Tokenizer.from_file(str(path / "tokenizer.json"))
+        tokenizer = Tokenizer.from_file(str(_model_dir() / "tokenizer.json"))
         tokenizer.no_padding()
         tokenizer.enable_truncation(self.max_tokens)
         self.tokenizer = tokenizer
         self.pad_id = tokenizer.token_to_id("[PAD]")
-        net = _Bert(json.loads((path / "config.json").read_text()))
-        net.load_bert(load_file(str(path / "model.safetensors")))
-        net.eval()
-        for p in net.parameters():
-            p.requires_grad_(False)
-        self.net = net
+        # moves with .to(...), so that the network is read onto the model's device
+        self.register_buffer("_anchor", torch.zeros(0), persistent=False)
+
+    @property
+    def net(self) -> nn.Module:
+        if "_net" not in self._modules:
+            from safetensors.torch import load_file
+
+            path = _model_dir()
+            net = _Bert(json.loads((path / "config.json").read_text()))
+            net.load_bert(load_file(str(path / "model.safetensors")))
+            net.eval()
+            for p in net.parameters():
+                p.requires_grad_(False)
+            self._modules["_net"] = net.to(self._anchor.device)
+        return self._modules["_net"]
 
     def train(self, mode: bool = True):
         super().train(mode)
-        self.net.eval()
+        if "_net" in self._modules:
+            self._modules["_net"].eval()
         return self
 
     def count(self, text: str) -> int:
@@ -136,10 +150,9 @@ class FrozenMiniLM(nn.Module):
         for i, e in enumerate(encoded):
             ids[i, : len(e.ids)] = torch.tensor(e.ids, dtype=torch.long)
             mask[i, : len(e.ids)] = True
-        device = next(self.net.parameters()).device
-        ids, mask = ids.to(device), mask.to(device)
-        states = self.net(ids, mask)
-        return states.float(), mask
+        device = self._anchor.device
+        states = self.net(ids.to(device), mask.to(device))
+        return states.float(), mask.to(device)
 
 
 def text_projector(width: int) -> nn.Sequential:

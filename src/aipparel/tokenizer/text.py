@@ -11,6 +11,7 @@ any text still encodes.
 from __future__ import annotations
 
 import functools
+import json
 import os
 from pathlib import Path
 
@@ -85,6 +86,148 @@ def load_text_tokenizer(path: str | os.PathLike):
     if not path.is_dir():
         raise FileNotFoundError(f"{path}: not a tokenizer folder")
     return AutoTokenizer.from_pretrained(str(path), local_files_only=True)
+
+
+#: the tokenizer classes that are a ``tokenizer.json`` and nothing else
+_PLAIN_CLASSES = ("TokenizersBackend", "PreTrainedTokenizerFast")
+
+
+def read_text_tokenizer(path: str | os.PathLike):
+    """A saved model's text tokenizer: a :class:`TokenizerFile` where the folder
+    holds a plain ``tokenizers`` tokenizer (the shipped model's), else
+    :func:`load_text_tokenizer`'s Hugging Face tokenizer (a LLaMA one, say)."""
+    path = Path(path)
+    try:
+        config = json.loads((path / "tokenizer_config.json").read_text())
+    except (OSError, ValueError):
+        config = {}
+    if config.get("tokenizer_class") in _PLAIN_CLASSES and (path / "tokenizer.json").exists():
+        return TokenizerFile(path)
+    return load_text_tokenizer(path)
+
+
+class TokenizerFile:
+    """A saved ``tokenizer.json`` read with the ``tokenizers`` library alone.
+
+    It answers the part of a Hugging Face fast tokenizer that the pattern
+    tokenizer, the prompts and the decoder use (``encode``, ``decode``,
+    ``convert_tokens_to_ids``, the special tokens and their ids, ``len``,
+    ``get_vocab``, adding special tokens, ``save_pretrained``) with the same
+    results (``tests/test_tokenizer.py`` compares them), and spares
+    ``aipparel generate`` the second transformers takes to import.
+    """
+
+    def __init__(self, path: str | os.PathLike):
+        from tokenizers import Tokenizer
+
+        path = Path(path)
+        self._config = json.loads((path / "tokenizer_config.json").read_text())
+        self._tok = Tokenizer.from_file(str(path / "tokenizer.json"))
+        if self._tok.truncation is not None or self._tok.padding is not None:
+            raise ValueError(f"{path}: a tokenizer that truncates or pads is not a plain one")
+        if self._config.get("clean_up_tokenization_spaces"):
+            raise ValueError(f"{path}: clean_up_tokenization_spaces is not supported here")
+        self._extra = list(self._config.get("extra_special_tokens") or [])
+
+    # the named special tokens
+    def _named(self, key: str) -> str | None:
+        value = self._config.get(key)
+        return value.get("content") if isinstance(value, dict) else value
+
+    @property
+    def bos_token(self):
+        return self._named("bos_token")
+
+    @property
+    def eos_token(self):
+        return self._named("eos_token")
+
+    @property
+    def pad_token(self):
+        return self._named("pad_token")
+
+    @property
+    def unk_token(self):
+        return self._named("unk_token")
+
+    @property
+    def bos_token_id(self):
+        return self._id_or_none(self.bos_token)
+
+    @property
+    def eos_token_id(self):
+        return self._id_or_none(self.eos_token)
+
+    @property
+    def pad_token_id(self):
+        return self._id_or_none(self.pad_token)
+
+    @property
+    def unk_token_id(self):
+        return self._id_or_none(self.unk_token)
+
+    def _id_or_none(self, token):
+        return None if token is None else self._tok.token_to_id(token)
+
+    @property
+    def all_special_tokens(self) -> list[str]:
+        named = [self.bos_token, self.eos_token, self.unk_token, self.pad_token]
+        out = []
+        for t in [*named, *self._extra]:
+            if t is not None and t not in out:
+                out.append(t)
+        return out
+
+    @property
+    def all_special_ids(self) -> list[int]:
+        return [self._tok.token_to_id(t) for t in self.all_special_tokens]
+
+    def __len__(self) -> int:
+        return self._tok.get_vocab_size(with_added_tokens=True)
+
+    def get_vocab(self) -> dict[str, int]:
+        return self._tok.get_vocab(with_added_tokens=True)
+
+    def convert_tokens_to_ids(self, tokens):
+        if isinstance(tokens, str):
+            i = self._tok.token_to_id(tokens)
+            return self.unk_token_id if i is None else i
+        return [self.convert_tokens_to_ids(t) for t in tokens]
+
+    def encode(self, text: str, add_special_tokens: bool = True) -> list[int]:
+        return self._tok.encode(text, add_special_tokens=add_special_tokens).ids
+
+    def decode(self, ids, skip_special_tokens: bool = False) -> str:
+        if hasattr(ids, "tolist"):
+            ids = ids.tolist()
+        if isinstance(ids, int):
+            ids = [ids]
+        return self._tok.decode([int(i) for i in ids], skip_special_tokens=skip_special_tokens)
+
+    def add_special_tokens(self, special: dict, replace_extra_special_tokens: bool = True) -> int:
+        """Only ``{"additional_special_tokens": [...]}``, as :func:`add_pattern_tokens`
+        and :func:`aipparel.model.prompts.add_text_token` call it."""
+        from tokenizers import AddedToken
+
+        if set(special) != {"additional_special_tokens"}:
+            raise ValueError(
+                f"only additional special tokens can be added here, not {set(special)}"
+            )
+        new = [t for t in special["additional_special_tokens"] if t not in self.get_vocab()]
+        added = self._tok.add_special_tokens([AddedToken(t, special=True) for t in new])
+        if replace_extra_special_tokens:
+            self._extra = list(special["additional_special_tokens"])
+        else:
+            self._extra += [t for t in special["additional_special_tokens"] if t not in self._extra]
+        return added
+
+    def save_pretrained(self, path: str | os.PathLike) -> tuple[str, str]:
+        path = Path(path)
+        path.mkdir(parents=True, exist_ok=True)
+        self._tok.save(str(path / "tokenizer.json"))
+        config = dict(self._config, extra_special_tokens=list(self._extra))
+        (path / "tokenizer_config.json").write_text(json.dumps(config, indent=2) + "\n")
+        return str(path / "tokenizer_config.json"), str(path / "tokenizer.json")
 
 
 def add_pattern_tokens(text_tokenizer) -> dict[str, int]:
