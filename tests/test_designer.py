@@ -76,6 +76,50 @@ def test_a_certain_prediction_builds_the_designs_own_pattern() -> None:
     assert built >= 10
 
 
+def test_fitting_a_source_moves_a_loose_reading_to_its_design() -> None:
+    """fit_source: a reading of an edit source with an option wrong and its
+    measures 0.15 of their ranges off (the design reader's typical error) comes
+    back nearer to the source, most of the way, within its build budget; the
+    source's own design is at distance 0 and stays where it is."""
+    from aipparel.model.designer import fit_source, source_distance
+
+    codec = DesignCodec()
+    rng = np.random.default_rng(3)
+    checked = 0
+    for design in sample_many(DesignSpace.default(), 30, seed=5):
+        try:
+            source = build(design)
+        except Exception:  # a draw GarmentCode refuses
+            continue
+        probs, nums = _codes(codec, design)
+        assert source_distance(source, source) == 0.0
+        cats, same = fit_source(codec, probs, nums, source, builds=30)
+        np.testing.assert_array_equal(same, nums)  # nothing builds nearer than 0
+        used = codec.used(design) > 0
+        loose = np.clip(nums + np.where(used, rng.choice([-0.15, 0.15], len(nums)), 0), 0, 1)
+        # a discrete parameter read wrong, its true option the second likeliest
+        wrong = probs.copy()
+        parts = codec.split_logits(wrong)
+        i = int(np.argmax([len(p) for p in parts]))
+        true = int(parts[i].argmax())
+        parts[i][:] = 0.0
+        parts[i][(true + 1) % len(parts[i])], parts[i][true] = 0.7, 0.3
+        try:
+            before = source_distance(build(codec.decode(
+                np.array([int(p.argmax()) for p in parts]), loose)), source)  # fmt: skip
+        except Exception:
+            continue
+        cats, fitted = fit_source(codec, wrong, loose, source, builds=120)
+        after = source_distance(build(codec.decode(cats, fitted)), source)
+        assert after <= before
+        if before > 1.0:
+            checked += 1
+            assert after < 0.5 * before, (before, after)
+        if checked == 3:
+            break
+    assert checked == 3
+
+
 def test_the_network_learns_a_handful_of_designs() -> None:
     codec = DesignCodec()
     space = DesignSpace.default()

@@ -81,6 +81,14 @@ __all__ = [
 #: source's panels, always keeps to it exactly (0): on the first 100 test edits
 #: 0 gave 84.3 and 4.49 cm, 1 gave 83.9 and 4.67 (before the picture reader)
 PLAN_SLACK: int | None = None
+
+#: builds :func:`fit_source` may spend on one edit source: options, then measures
+FIT_OPTION_BUILDS = 40
+FIT_BUILDS = 120
+#: cm :func:`source_distance` counts for a panel only one pattern has, or has
+#: with another edge count
+MISSING_PANEL_CM = 30.0
+
 DESIGNER_WEIGHTS = "designer.safetensors"
 DESIGNER_CONFIG = "designer.json"
 
@@ -484,6 +492,7 @@ def designed(
     seed=0,
     plans="auto",
     pixel_values=None,
+    fit_builds: int = FIT_BUILDS,
 ):
     """Per prompt the pattern the model's designer builds, or None: where the model
     has no designer (for an edit: no design reader and editor), or where no
@@ -500,6 +509,8 @@ def designed(
     (:func:`build_design`). ``pixel_values``: the prompts' pictures as the image
     encoder got them, for the model's picture reader where the designer reads
     its features (:class:`aipparel.model.picture_reader.PictureReader`).
+    ``fit_builds``: the builds :func:`fit_source` may spend on an edit source's
+    design (0: the design reader's reading as it is).
     Returns (patterns, the plans used or None)."""
     from aipparel.model.generation import plans_for
     from aipparel.model.planner import plan_inputs, pooled_text
@@ -576,6 +587,11 @@ def designed(
             sources.append(tok.decode(ids, np.asarray(prompts[i].params)[a:b]).pattern)
         feats = np.stack([pattern_features(src) for src in sources])
         probs, values = reader.predict(torch.from_numpy(feats))
+        if fit_builds:
+            for k, src in enumerate(sources):
+                cats, nums = fit_source(reader.codec, probs[k], values[k], src, fit_builds)
+                probs[k] = _one_hot(reader.codec, cats, probs[k])
+                values[k] = nums
         codes = np.stack(
             [source_codes(reader.codec, probs[k], values[k]) for k in range(len(edits))]
         )
@@ -764,6 +780,98 @@ class DesignEditor(_Heads):
 
 
 DesignEditor.CONFIG_CLS = EditorConfig
+
+
+def _centred_vertices(panel) -> np.ndarray:
+    v = np.asarray(panel.vertices, dtype=float)
+    v = v[[e.start for e in panel.edges]] if panel.edges else v
+    return v - v.mean(axis=0) if len(v) else v
+
+
+def source_distance(pattern, source) -> float:
+    """How far a built pattern is from an edit's source: per panel of either, the
+    mean distance (cm) between corresponding vertices, both centred, where both
+    have it with the same edge count (the paper's Panel L2 on vertices), else
+    :data:`MISSING_PANEL_CM`; averaged over the panels."""
+    names = set(pattern.panels) | set(source.panels)
+    if not names:
+        return 0.0
+    total = 0.0
+    for name in names:
+        a, b = pattern.panels.get(name), source.panels.get(name)
+        if a is None or b is None or len(a.edges) != len(b.edges) or not a.edges:
+            total += MISSING_PANEL_CM
+            continue
+        d = _centred_vertices(a) - _centred_vertices(b)
+        total += float(np.mean(np.sqrt((d**2).sum(axis=1))))
+    return total / len(names)
+
+
+def fit_source(codec: DesignCodec, probs, values, source, builds: int = FIT_BUILDS):
+    """(option indices, values): the design reader's reading of an edit source
+    (``probs``, ``values``) moved to the design whose build is nearest to the
+    source itself (:func:`source_distance`), by building candidates: each
+    discrete parameter's next likely options (those above 5%, the least certain
+    parameters first, at most :data:`FIT_OPTION_BUILDS` builds), then each
+    measure the design uses stepped by a tenth, 3% and 1% of its range while the
+    build comes nearer, ``builds`` builds in all. The reader alone is 0.15 of a
+    measure's range off on average, and that error goes into every panel an edit
+    changes; a reading that does not build is returned as it is."""
+    from aipparel.garments import GarmentError
+    from aipparel.garments.builder import build_accepted
+
+    parts = codec.split_logits(np.asarray(probs))
+    cats = np.array([int(p.argmax()) for p in parts])
+    nums = np.asarray(values, dtype=np.float64).copy()
+    spent = 0
+
+    def distance(c, u) -> float | None:
+        nonlocal spent
+        spent += 1
+        try:
+            return source_distance(build_accepted(codec.decode(c, u))[1], source)
+        except GarmentError:
+            return None
+
+    best = distance(cats, nums)
+    if best is None:
+        return cats, nums
+    second = [float(np.sort(p)[-2]) if len(p) > 1 else 0.0 for p in parts]
+    for i in np.argsort(second)[::-1]:
+        options = [int(k) for k in np.argsort(-parts[i])[1:3] if parts[i][k] > 0.05]
+        for k in options:
+            if spent >= min(FIT_OPTION_BUILDS, builds):
+                break
+            trial = cats.copy()
+            trial[i] = k
+            d = distance(trial, nums)
+            if d is not None and d < best - 1e-6:
+                best, cats = d, trial
+                break
+    used = np.flatnonzero(codec.used(codec.decode(cats, nums)) > 0)
+    for step in (0.1, 0.03, 0.01):
+        moved = True
+        while moved and spent < builds:
+            moved = False
+            for j in used:
+                for sign in (1.0, -1.0):
+                    if spent >= builds:
+                        break
+                    trial = nums.copy()
+                    trial[j] = float(np.clip(trial[j] + sign * step, 0.0, 1.0))
+                    if trial[j] == nums[j]:
+                        continue
+                    d = distance(cats, trial)
+                    if d is not None and d < best - 1e-6:
+                        best, nums, moved = d, trial, True
+                        break
+    return cats, nums
+
+
+def _one_hot(codec: DesignCodec, cats: np.ndarray, like: np.ndarray) -> np.ndarray:
+    out = np.zeros_like(like)
+    out[codec.offsets[:-1] + np.asarray(cats)] = 1.0
+    return out
 
 
 def source_codes(codec: DesignCodec, probs: np.ndarray, values: np.ndarray) -> np.ndarray:
