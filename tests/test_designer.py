@@ -120,6 +120,52 @@ def test_fitting_a_source_moves_a_loose_reading_to_its_design() -> None:
     assert checked == 3
 
 
+def test_a_picture_picks_the_candidate_that_draws_like_it() -> None:
+    """build_design with the input picture: where the designer is wrong about a
+    part (the true option second likeliest), the candidate drawn like the picture
+    is the answer; a picture no candidate draws like (a blank one) leaves the
+    choice as it was."""
+    from aipparel.data.images import garment_images
+    from aipparel.model.designer import match_picture
+    from aipparel.model.tasks import pixels
+
+    codec = DesignCodec()
+    for design in sample_many(DesignSpace.default(), 30, seed=8):
+        try:
+            truth = build(design)
+        except Exception:  # a draw GarmentCode refuses
+            continue
+        probs, nums = _codes(codec, design)
+        parts = codec.split_logits(probs)
+        cats, _ = codec.encode(design)
+        for i, p in enumerate(parts):  # a part whose other option builds other panels
+            if len(p) != 2:
+                continue
+            other = cats.copy()
+            other[i] = 1 - cats[i]
+            try:
+                wrong = build(codec.decode(other, nums))
+            except Exception:
+                continue
+            if sorted(wrong.panels) != sorted(truth.panels):
+                break
+        else:
+            continue
+        p[:] = 0.0
+        p[1 - cats[i]], p[cats[i]] = 0.6, 0.4
+        _, chosen, _ = build_design(codec, probs, nums)
+        assert sorted(chosen.panels) == sorted(wrong.panels)  # the likelier reading
+        picture = match_picture(pixels([garment_images(truth, size=256).front], 256)[0])
+        _, chosen, _ = build_design(codec, probs, nums, picture=picture)
+        assert sorted(chosen.panels) == sorted(truth.panels)
+        assert chosen.same_as(truth, tol=1e-6)
+        blank = np.full_like(picture, 0.5)
+        _, chosen, _ = build_design(codec, probs, nums, picture=blank)
+        assert sorted(chosen.panels) == sorted(wrong.panels)
+        return
+    raise AssertionError("no sampled design with a two-option part that changes its panels")
+
+
 def test_the_network_learns_a_handful_of_designs() -> None:
     codec = DesignCodec()
     space = DesignSpace.default()

@@ -88,6 +88,16 @@ FIT_BUILDS = 120
 #: cm :func:`source_distance` counts for a panel only one pattern has, or has
 #: with another edge count
 MISSING_PANEL_CM = 30.0
+#: px: the side at which a candidate's front picture is compared with the input
+MATCH_SIZE = 96
+#: mean absolute difference (of [0, 1] RGB) under which a candidate's picture
+#: counts as a drawing of the input: a garment's own render is 0.002 to 0.005
+#: from its dataset picture, another garment's 0.13 to 0.19; on the validation
+#: pictures 94.7% of the candidates drawn are within it (0.08: 81.4%, and
+#: Accuracy 69.4 against 69.9)
+MATCH_LIMIT = 0.12
+#: what one step of :func:`plan_distance` adds to a candidate's picture difference
+MATCH_PLAN_WEIGHT = 0.01
 
 DESIGNER_WEIGHTS = "designer.safetensors"
 DESIGNER_CONFIG = "designer.json"
@@ -432,7 +442,33 @@ def plan_distance(pattern, plan) -> int:
     return 2 * missing + sum(want[n] != have[n] for n in set(want) & set(have))
 
 
-def build_design(codec: DesignCodec, probs, values, tries: int = 8, plan=None, structural=()):
+def match_picture(pixel_values) -> np.ndarray:
+    """An input picture as the image encoder got it ((3, H, W) in [-1, 1]) as
+    :func:`picture_difference` compares it: (MATCH_SIZE, MATCH_SIZE, 3) in [0, 1]."""
+    x = torch.as_tensor(pixel_values, dtype=torch.float32)[None]
+    x = torch.nn.functional.interpolate(
+        x, size=(MATCH_SIZE, MATCH_SIZE), mode="bilinear", antialias=True, align_corners=False
+    )
+    return ((x[0].clamp(-1, 1) + 1) / 2).permute(1, 2, 0).numpy()
+
+
+def picture_difference(pattern, target: np.ndarray) -> float | None:
+    """Mean absolute difference between ``pattern``'s front picture, drawn as the
+    dataset draws its pictures (:func:`aipparel.data.images.garment_images`),
+    and ``target`` (:func:`match_picture`); None where it cannot be drawn."""
+    from aipparel.data.images import garment_images
+    from aipparel.model.tasks import pixels
+
+    try:
+        front = garment_images(pattern, size=2 * MATCH_SIZE).front
+    except Exception:  # noqa: BLE001 - a pattern the 3D renderer cannot place
+        return None
+    return float(np.abs(match_picture(pixels([front], 2 * MATCH_SIZE)[0]) - target).mean())
+
+
+def build_design(
+    codec: DesignCodec, probs, values, tries: int = 8, plan=None, structural=(), picture=None
+):
     """(design, pattern, candidates tried): the first candidate (:func:`_candidates`)
     that builds into a valid pattern or, with a ``plan`` ((name, edge count)
     pairs, the garment planner's), the valid one nearest to it
@@ -440,13 +476,21 @@ def build_design(codec: DesignCodec, probs, values, tries: int = 8, plan=None, s
     further once one matches it. A candidate GarmentCode's sampler would refuse
     for its measures is built as the nearest design it accepts
     (:func:`aipparel.garments.builder.build_accepted`). (None, None, tries) where
-    none builds."""
+    none builds.
+
+    ``picture`` (:func:`match_picture` of the input picture): every candidate is
+    built and drawn as the dataset draws its pictures, and the one whose picture
+    is nearest to the input (:func:`picture_difference`, plus
+    :data:`MATCH_PLAN_WEIGHT` a step of plan distance) is the answer, where it
+    is within :data:`MATCH_LIMIT` (a picture the renderer could have drawn);
+    otherwise the choice above."""
     from aipparel.garments import GarmentError
     from aipparel.garments.builder import build_accepted
     from aipparel.pattern.validate import is_valid, validate
 
     used = 0
     chosen = None
+    drawn = None
     for cats, nums, _ in _candidates(codec, probs, values, tries, structural):
         used += 1
         try:  # a measure GarmentCode's sampler refuses is moved to the nearest it accepts
@@ -455,13 +499,21 @@ def build_design(codec: DesignCodec, probs, values, tries: int = 8, plan=None, s
             continue
         if not (pattern.panels and is_valid(validate(pattern, warnings=False))):
             continue
-        if plan is None:
+        if plan is None and picture is None:
             return design, pattern, used
-        d = plan_distance(pattern, plan)
+        d = 0 if plan is None else plan_distance(pattern, plan)
         if chosen is None or d < chosen[0]:
             chosen = (d, design, pattern)
-        if d == 0:
+        if picture is not None:
+            diff = picture_difference(pattern, picture)
+            if diff is not None and diff <= MATCH_LIMIT:
+                score = diff + MATCH_PLAN_WEIGHT * d
+                if drawn is None or score < drawn[0]:
+                    drawn = (score, design, pattern)
+        elif d == 0:
             break
+    if drawn is not None:
+        return drawn[1], drawn[2], used
     if chosen is None:
         return None, None, used
     return chosen[1], chosen[2], used
@@ -493,6 +545,7 @@ def designed(
     plans="auto",
     pixel_values=None,
     fit_builds: int = FIT_BUILDS,
+    match_pictures: bool = True,
 ):
     """Per prompt the pattern the model's designer builds, or None: where the model
     has no designer (for an edit: no design reader and editor), or where no
@@ -510,7 +563,9 @@ def designed(
     encoder got them, for the model's picture reader where the designer reads
     its features (:class:`aipparel.model.picture_reader.PictureReader`).
     ``fit_builds``: the builds :func:`fit_source` may spend on an edit source's
-    design (0: the design reader's reading as it is).
+    design (0: the design reader's reading as it is). ``match_pictures``: a
+    picture's answer is the candidate whose own picture is nearest to it
+    (:func:`build_design`'s ``picture``); False: the candidate nearest to the plan.
     Returns (patterns, the plans used or None)."""
     from aipparel.model.generation import plans_for
     from aipparel.model.planner import plan_inputs, pooled_text
@@ -529,11 +584,13 @@ def designed(
             return None
         return pooled_text(text_features[i][text_mask[i]].float().cpu().numpy())
 
-    def build(codec, probs, values, i):
+    def build(codec, probs, values, i, picture=None):
         if temperature > 0:
             probs, values = _sampled(codec, probs, values, temperature, rng)
         plan = None if plans is None else plans[i]
-        return build_design(codec, probs, values, plan=plan, structural=structural)[1]
+        return build_design(
+            codec, probs, values, plan=plan, structural=structural, picture=picture
+        )[1]
 
     pictures = None
     if (
@@ -577,7 +634,10 @@ def designed(
             torch.from_numpy(np.stack(pics)) if pics else None,
         )
         for k, i in enumerate(rows):
-            out[i] = build(designer.codec, probs[k], values[k], i)
+            picture = None
+            if match_pictures and pixel_values is not None and len(prompts[i].image_positions):
+                picture = match_picture(pixel_values[i].float().cpu())
+            out[i] = build(designer.codec, probs[k], values[k], i, picture)
     if edits:
         tok = model.tokenizer
         sources = []
