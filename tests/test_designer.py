@@ -27,6 +27,17 @@ def _codes(codec: DesignCodec, design) -> tuple[np.ndarray, np.ndarray]:
     return probs, nums
 
 
+def _built(codec: DesignCodec, n: int, seed: int):
+    """(design, its pattern, a certain prediction of it) for the sampled designs
+    that GarmentCode builds (the sampler's caller skips the others)."""
+    for design in sample_many(DesignSpace.default(), n, seed=seed):
+        try:
+            pattern = build(design)
+        except Exception:  # a draw GarmentCode refuses
+            continue
+        yield design, pattern, *_codes(codec, design)
+
+
 def _flat_close(space, a, b) -> list[str]:
     fa, fb = space.to_flat(a, complete=True), space.to_flat(b, complete=True)
     return [
@@ -86,12 +97,7 @@ def test_fitting_a_source_moves_a_loose_reading_to_its_design() -> None:
     codec = DesignCodec()
     rng = np.random.default_rng(3)
     checked = 0
-    for design in sample_many(DesignSpace.default(), 30, seed=5):
-        try:
-            source = build(design)
-        except Exception:  # a draw GarmentCode refuses
-            continue
-        probs, nums = _codes(codec, design)
+    for design, source, probs, nums in _built(codec, 30, seed=5):
         assert source_distance(source, source) == 0.0
         cats, same = fit_source(codec, probs, nums, source, builds=30)
         np.testing.assert_array_equal(same, nums)  # nothing builds nearer than 0
@@ -130,12 +136,7 @@ def test_a_picture_picks_the_candidate_that_draws_like_it() -> None:
     from aipparel.model.tasks import pixels
 
     codec = DesignCodec()
-    for design in sample_many(DesignSpace.default(), 30, seed=8):
-        try:
-            truth = build(design)
-        except Exception:  # a draw GarmentCode refuses
-            continue
-        probs, nums = _codes(codec, design)
+    for design, truth, probs, nums in _built(codec, 30, seed=8):
         parts = codec.split_logits(probs)
         cats, _ = codec.encode(design)
         for i, p in enumerate(parts):  # a part whose other option builds other panels

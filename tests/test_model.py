@@ -308,6 +308,15 @@ def test_kv_cache_gives_the_same_tokens():
 # --------------------------------------------------------------------------- save and load
 
 
+def _same_generations(a, b, prompts) -> None:
+    """Two models write the same tokens and values for ``prompts``."""
+    for x, y in zip(
+        a.generate(prompts, max_new_tokens=40), b.generate(prompts, max_new_tokens=40), strict=True
+    ):
+        assert x.ids.tolist() == y.ids.tolist()
+        np.testing.assert_array_equal(x.params, y.params)
+
+
 def test_save_and_reload_is_bit_identical(tmp_path):
     tok = _tok()
     model = build_model(tok, hidden=32, layers=2, heads=2)
@@ -325,14 +334,7 @@ def test_save_and_reload_is_bit_identical(tmp_path):
     for k in a:
         assert torch.equal(a[k], b[k]), k
     assert loaded.tokenizer.token_ids == tok.token_ids and loaded.tokenizer.stats == tok.stats
-    prompts = _prompts(tok, 2)
-    for x, y in zip(
-        model.generate(prompts, max_new_tokens=40),
-        loaded.generate(prompts, max_new_tokens=40),
-        strict=True,
-    ):
-        assert x.ids.tolist() == y.ids.tolist()
-        np.testing.assert_array_equal(x.params, y.params)
+    _same_generations(model, loaded, _prompts(tok, 2))
 
 
 def test_a_deferred_backbone_is_read_when_first_used_and_decodes_the_same(tmp_path):
@@ -351,14 +353,7 @@ def test_a_deferred_backbone_is_read_when_first_used_and_decodes_the_same(tmp_pa
     assert not any(k.startswith("backbone.") for k in lazy.state_dict())  # nothing read yet
     lazy.to(torch.float64)  # where the model goes, the backbone follows when read
     lazy.to(torch.float32)
-    prompts = _prompts(tok, 2)
-    for x, y in zip(
-        eager.generate(prompts, max_new_tokens=40),
-        lazy.generate(prompts, max_new_tokens=40),
-        strict=True,
-    ):
-        assert x.ids.tolist() == y.ids.tolist()
-        np.testing.assert_array_equal(x.params, y.params)
+    _same_generations(eager, lazy, _prompts(tok, 2))
     assert lazy.backbone.loaded and not lazy.backbone.training
     assert lazy.backbone.config.hidden_size == 32  # the language model's own attributes
     a = eager.state_dict()
