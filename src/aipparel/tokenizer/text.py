@@ -129,42 +129,19 @@ class TokenizerFile:
             raise ValueError(f"{path}: clean_up_tokenization_spaces is not supported here")
         self._extra = list(self._config.get("extra_special_tokens") or [])
 
-    # the named special tokens
+    # the named special tokens, as tokenizer_config.json gives them
     def _named(self, key: str) -> str | None:
         value = self._config.get(key)
         return value.get("content") if isinstance(value, dict) else value
 
-    @property
-    def bos_token(self):
-        return self._named("bos_token")
-
-    @property
-    def eos_token(self):
-        return self._named("eos_token")
-
-    @property
-    def pad_token(self):
-        return self._named("pad_token")
-
-    @property
-    def unk_token(self):
-        return self._named("unk_token")
-
-    @property
-    def bos_token_id(self):
-        return self._id_or_none(self.bos_token)
-
-    @property
-    def eos_token_id(self):
-        return self._id_or_none(self.eos_token)
-
-    @property
-    def pad_token_id(self):
-        return self._id_or_none(self.pad_token)
-
-    @property
-    def unk_token_id(self):
-        return self._id_or_none(self.unk_token)
+    bos_token = property(lambda self: self._named("bos_token"))
+    eos_token = property(lambda self: self._named("eos_token"))
+    pad_token = property(lambda self: self._named("pad_token"))
+    unk_token = property(lambda self: self._named("unk_token"))
+    bos_token_id = property(lambda self: self._id_or_none(self.bos_token))
+    eos_token_id = property(lambda self: self._id_or_none(self.eos_token))
+    pad_token_id = property(lambda self: self._id_or_none(self.pad_token))
+    unk_token_id = property(lambda self: self._id_or_none(self.unk_token))
 
     def _id_or_none(self, token):
         return None if token is None else self._tok.token_to_id(token)
