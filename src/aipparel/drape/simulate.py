@@ -4,8 +4,8 @@ the drape is sound.
 **Engine.** Newton (``newton`` on PyPI, built on NVIDIA Warp), its vertex block
 descent solver (:class:`newton.solvers.SolverVBD`), on Warp's CPU backend here and
 on CUDA where there is a GPU. The garment is Newton cloth (``add_cloth_mesh``: a
-membrane per triangle and a bending term per inner edge); the body is a static
-triangle-mesh shape; seams are Newton springs. Nothing here integrates or solves:
+membrane per triangle, and a bending term per inner edge where ``bend_ke`` > 0);
+the body is a static triangle-mesh shape; seams are Newton springs. Nothing here integrates or solves:
 this module schedules the engine and measures what it returns.
 
 **Schedule** (SI units inside, cm outside; ``dt`` = 1/300 s):
@@ -73,7 +73,7 @@ class DrapeSettings:
     air_damping: float = 20.0  # 1/s: velocities shrink by exp(-air_damping * dt) each step
     density: float = 0.2  # kg/m^2, a light cotton
     stretch_ke: float = 1.0e5
-    bend_ke: float = 1.0e-4
+    bend_ke: float = 0.0  # bending stiffness per inner edge (0: none; 1e-4 doubled the time)
     seam_ke: float = 1.0e5  # closing
     seam_hold_ke: float = 6.0e5  # from the hand-over on (3e5 left 1.0-1.1 cm gaps on tight fits)
     contact_ke: float = 1.0e6
@@ -656,7 +656,7 @@ def simulate(
         mesh=newton.Mesh(body_m, np.asarray(body_faces, dtype=np.int32).reshape(-1)),
         cfg=shape_cfg,
     )
-    b.color(include_bending=True)
+    b.color(include_bending=s.bend_ke > 0)  # without bending, edges need not colour apart
     model = b.finalize(device=device)
     if model.particle_count > n_v:  # anchors are not simulated
         flags = model.particle_flags.numpy()
