@@ -1,7 +1,7 @@
 """Front and back pictures of a garment for the dataset: shaded panels on a body.
 
 GarmentCodeData pairs every pattern with renders of the garment draped on a body
-by a cloth simulator. Draping takes 10 to 60 s a garment on a CPU
+by a cloth simulator. Draping takes 4 to 16 s a garment on a CPU
 (:mod:`aipparel.drape`; :func:`draped_images` draws a drape), so by default
 the dataset stands in a simpler picture: each panel is put where the pattern
 places it in 3D (its rotation and translation, the flat panels around the body
