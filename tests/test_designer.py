@@ -167,6 +167,39 @@ def test_a_picture_picks_the_candidate_that_draws_like_it() -> None:
     raise AssertionError("no sampled design with a two-option part that changes its panels")
 
 
+def test_measures_are_refined_toward_the_picture() -> None:
+    """build_design with the input picture and a search budget: where the
+    designer's measures are off, stepping them toward the candidate that draws
+    more like the picture brings the pattern nearer to the pictured one (cm),
+    with the same panels; without a budget the measures stay as predicted."""
+    from aipparel.data.images import garment_images
+    from aipparel.model.designer import match_picture, picture_difference, source_distance
+    from aipparel.model.tasks import pixels
+
+    codec = DesignCodec()
+    for design, truth, probs, nums in _built(codec, 30, seed=11):
+        used = np.flatnonzero(codec.used(design) > 0)
+        if len(used) < 4:
+            continue
+        off = nums.copy()
+        off[used[:4]] = np.clip(off[used[:4]] + 0.1, 0.0, 1.0)
+        try:
+            wrong = build(codec.decode(codec.encode(design)[0], off))
+        except Exception:
+            continue
+        if sorted(wrong.panels) != sorted(truth.panels):
+            continue
+        picture = match_picture(pixels([garment_images(truth, size=256).front], 256)[0])
+        _, as_is, _ = build_design(codec, probs, off, picture=picture)
+        _, refined, _ = build_design(codec, probs, off, picture=picture, refine=60)
+        assert sorted(refined.panels) == sorted(truth.panels)
+        before, after = source_distance(as_is, truth), source_distance(refined, truth)
+        assert after < 0.7 * before, (before, after)
+        assert picture_difference(refined, picture) < picture_difference(as_is, picture)
+        return
+    raise AssertionError("no sampled design with four used measures to put off")
+
+
 def test_the_network_learns_a_handful_of_designs() -> None:
     codec = DesignCodec()
     space = DesignSpace.default()

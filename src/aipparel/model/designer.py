@@ -98,6 +98,11 @@ MATCH_SIZE = 96
 MATCH_LIMIT = 0.12
 #: what one step of :func:`plan_distance` adds to a candidate's picture difference
 MATCH_PLAN_WEIGHT = 0.01
+#: pictures :func:`_refine_measures` may draw to step the chosen candidate's
+#: measures toward the input picture; on the first 192 validation pictures
+#: (paper Panel L2) 0 gave 5.77 cm, 40 gave 5.23 (0.27 s more a garment), 120
+#: gave 5.03 (0.96 s more)
+REFINE_PICTURES = 40
 
 DESIGNER_WEIGHTS = "designer.safetensors"
 DESIGNER_CONFIG = "designer.json"
@@ -467,7 +472,14 @@ def picture_difference(pattern, target: np.ndarray) -> float | None:
 
 
 def build_design(
-    codec: DesignCodec, probs, values, tries: int = 8, plan=None, structural=(), picture=None
+    codec: DesignCodec,
+    probs,
+    values,
+    tries: int = 8,
+    plan=None,
+    structural=(),
+    picture=None,
+    refine: int = 0,
 ):
     """(design, pattern, candidates tried): the first candidate (:func:`_candidates`)
     that builds into a valid pattern or, with a ``plan`` ((name, edge count)
@@ -483,7 +495,9 @@ def build_design(
     is nearest to the input (:func:`picture_difference`, plus
     :data:`MATCH_PLAN_WEIGHT` a step of plan distance) is the answer, where it
     is within :data:`MATCH_LIMIT` (a picture the renderer could have drawn);
-    otherwise the choice above."""
+    otherwise the choice above. ``refine``: then up to this many more pictures
+    are drawn to step that answer's measures toward the input
+    (:func:`_refine_measures`)."""
     from aipparel.garments import GarmentError
     from aipparel.garments.builder import build_accepted
     from aipparel.pattern.validate import is_valid, validate
@@ -509,14 +523,68 @@ def build_design(
             if diff is not None and diff <= MATCH_LIMIT:
                 score = diff + MATCH_PLAN_WEIGHT * d
                 if drawn is None or score < drawn[0]:
-                    drawn = (score, design, pattern)
+                    drawn = (score, design, pattern, cats, nums)
         elif d == 0:
             break
     if drawn is not None:
+        if refine:
+            drawn = _refine_measures(codec, drawn, picture, plan, refine)
         return drawn[1], drawn[2], used
     if chosen is None:
         return None, None, used
     return chosen[1], chosen[2], used
+
+
+def _structure(pattern) -> list:
+    return sorted((n, len(p.edges)) for n, p in pattern.panels.items())
+
+
+def _refine_measures(codec, drawn, picture, plan, budget: int):
+    """From ``drawn`` (score, design, pattern, cats, nums), the candidate whose
+    picture is nearest to ``picture``: step each numeric measure the design uses
+    up and down (by a tenth of its range, then a thirtieth) and keep a step
+    whose picture is nearer and whose panels and edge counts stay the same;
+    until no step helps or ``budget`` pictures are drawn."""
+    from aipparel.garments import GarmentError
+    from aipparel.garments.builder import build_accepted
+    from aipparel.pattern.validate import is_valid, validate
+
+    score, design, pattern, cats, nums = drawn
+    best = drawn
+    have = _structure(pattern)
+    used = np.flatnonzero(codec.used(design) > 0)
+    count = 0
+    for step in (0.1, 1.0 / 30.0):
+        improved = True
+        while improved and count < budget:
+            improved = False
+            for k in used:
+                for d in (step, -step):
+                    if count >= budget:
+                        break
+                    u = nums.copy()
+                    u[k] = np.clip(u[k] + d, 0.0, 1.0)
+                    if u[k] == nums[k]:
+                        continue
+                    try:
+                        des, pat = build_accepted(codec.decode(cats, u))
+                    except GarmentError:
+                        continue
+                    if _structure(pat) != have or not is_valid(validate(pat, warnings=False)):
+                        continue
+                    diff = picture_difference(pat, picture)
+                    count += 1
+                    if diff is None:
+                        continue
+                    total = diff + (
+                        0 if plan is None else MATCH_PLAN_WEIGHT * plan_distance(pat, plan)
+                    )
+                    if total < best[0]:
+                        best = (total, des, pat, cats, u)
+                        nums = u
+                        improved = True
+                        break
+    return best
 
 
 def _sampled(codec: DesignCodec, probs, values, temperature: float, rng: np.random.Generator):
@@ -589,7 +657,13 @@ def designed(
             probs, values = _sampled(codec, probs, values, temperature, rng)
         plan = None if plans is None else plans[i]
         return build_design(
-            codec, probs, values, plan=plan, structural=structural, picture=picture
+            codec,
+            probs,
+            values,
+            plan=plan,
+            structural=structural,
+            picture=picture,
+            refine=REFINE_PICTURES if picture is not None else 0,
         )[1]
 
     pictures = None
