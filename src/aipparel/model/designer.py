@@ -103,6 +103,11 @@ MATCH_PLAN_WEIGHT = 0.01
 #: (paper Panel L2) 0 gave 5.77 cm, 40 gave 5.23 (0.27 s more a garment), 120
 #: gave 5.03 (0.96 s more)
 REFINE_PICTURES = 40
+#: before that, try the designs whose measures, swept across their ranges,
+#: change the chosen candidate's panels or edge counts (:func:`_swept_structures`);
+#: on the first 192 validation pictures (with the 40 steps after it) Accuracy
+#: 69.5 -> 71.5, #Edge 80.4 -> 82.7, Panel L2 5.23 -> 5.16 cm, 0.31 s more a garment
+SWEEP_PICTURES = True
 
 DESIGNER_WEIGHTS = "designer.safetensors"
 DESIGNER_CONFIG = "designer.json"
@@ -527,6 +532,8 @@ def build_design(
         elif d == 0:
             break
     if drawn is not None:
+        if SWEEP_PICTURES:
+            drawn = _swept_structures(codec, drawn, picture, plan)
         if refine:
             drawn = _refine_measures(codec, drawn, picture, plan, refine)
         return drawn[1], drawn[2], used
@@ -537,6 +544,45 @@ def build_design(
 
 def _structure(pattern) -> list:
     return sorted((n, len(p.edges)) for n, p in pattern.panels.items())
+
+
+def _swept_structures(codec, drawn, picture, plan, values=(0.0, 0.25, 0.5, 0.75, 1.0)):
+    """From ``drawn`` (score, design, pattern, cats, nums), the candidate whose
+    picture is nearest to ``picture``: set each measure the design uses to each
+    of ``values`` (fractions of its range) in turn, and draw the designs whose
+    panels or edge counts that changes (a skirt's slits and darts, where a
+    sleeve meets the bodice: edge counts that follow measures); the nearest
+    picture of them all is the answer."""
+    from aipparel.garments import GarmentError
+    from aipparel.garments.builder import build_accepted
+    from aipparel.pattern.validate import is_valid, validate
+
+    _, design, pattern, cats, nums = drawn
+    best = drawn
+    seen = {tuple(map(tuple, _structure(pattern)))}
+    for k in np.flatnonzero(codec.used(design) > 0):
+        if codec.numeric[k].type == "int":
+            continue
+        for v in values:
+            if abs(v - nums[k]) < 1e-6:
+                continue
+            u = nums.copy()
+            u[k] = v
+            try:
+                des, pat = build_accepted(codec.decode(cats, u))
+            except GarmentError:
+                continue
+            key = tuple(map(tuple, _structure(pat)))
+            if key in seen or not is_valid(validate(pat, warnings=False)):
+                continue
+            seen.add(key)
+            diff = picture_difference(pat, picture)
+            if diff is None or diff > MATCH_LIMIT:
+                continue
+            total = diff + (0 if plan is None else MATCH_PLAN_WEIGHT * plan_distance(pat, plan))
+            if total < best[0]:
+                best = (total, des, pat, cats, u)
+    return best
 
 
 def _refine_measures(codec, drawn, picture, plan, budget: int):
