@@ -200,6 +200,56 @@ def test_measures_are_refined_toward_the_picture() -> None:
     raise AssertionError("no sampled design with four used measures to put off")
 
 
+def test_a_measure_that_decides_edge_counts_is_swept_against_the_picture() -> None:
+    """Where the designer's measure puts a design on the wrong side of a measure
+    that decides an edge count (a skirt's slit, where a sleeve meets the
+    bodice) and the front picture shows the difference, sweeping that measure
+    finds the pictured structure; without the sweep the structure stays as
+    predicted."""
+    import aipparel.model.designer as designer
+    from aipparel.data.images import garment_images
+    from aipparel.model.designer import match_picture, picture_difference
+    from aipparel.model.tasks import pixels
+
+    def counts(pattern):
+        return sorted((n, len(p.edges)) for n, p in pattern.panels.items())
+
+    codec = DesignCodec()
+    for design, _, probs, nums in _built(codec, 40, seed=12):
+        cats = codec.encode(design)[0]
+        for k in np.flatnonzero(codec.used(design) > 0):
+            if codec.numeric[k].type == "int":
+                continue
+            # the pictured garment has the measure at the bottom of its range,
+            # the prediction at the top
+            at, off = nums.copy(), nums.copy()
+            at[k], off[k] = 0.0, 1.0
+            try:
+                truth = build(codec.decode(cats, at))
+                wrong = build(codec.decode(cats, off))
+            except Exception:
+                continue
+            if sorted(wrong.panels) != sorted(truth.panels) or counts(wrong) == counts(truth):
+                continue
+            picture = match_picture(pixels([garment_images(truth, size=256).front], 256)[0])
+            if picture_difference(wrong, picture) > 0.01:  # the front picture shows it
+                break
+        else:
+            continue
+        saved = designer.SWEEP_PICTURES
+        try:
+            designer.SWEEP_PICTURES = False
+            _, kept, _ = build_design(codec, probs, off, picture=picture)
+            designer.SWEEP_PICTURES = True
+            _, swept, _ = build_design(codec, probs, off, picture=picture)
+        finally:
+            designer.SWEEP_PICTURES = saved
+        assert counts(kept) == counts(wrong)
+        assert counts(swept) == counts(truth)
+        return
+    raise AssertionError("no sampled design with a measure that changes an edge count")
+
+
 def test_the_network_learns_a_handful_of_designs() -> None:
     codec = DesignCodec()
     space = DesignSpace.default()

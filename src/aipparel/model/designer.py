@@ -106,7 +106,7 @@ REFINE_PICTURES = 40
 #: before that, try the designs whose measures, swept across their ranges,
 #: change the chosen candidate's panels or edge counts (:func:`_swept_structures`);
 #: on the first 192 validation pictures (with the 40 steps after it) Accuracy
-#: 69.5 -> 71.5, #Edge 80.4 -> 82.7, Panel L2 5.23 -> 5.16 cm, 0.31 s more a garment
+#: 69.5 -> 71.5, #Edge 80.4 -> 82.7, Panel L2 5.23 -> 5.32 cm, 0.36 s more a garment
 SWEEP_PICTURES = True
 
 DESIGNER_WEIGHTS = "designer.safetensors"
@@ -559,7 +559,7 @@ def _swept_structures(codec, drawn, picture, plan, values=(0.0, 0.25, 0.5, 0.75,
 
     _, design, pattern, cats, nums = drawn
     best = drawn
-    seen = {tuple(map(tuple, _structure(pattern)))}
+    have = _structure(pattern)
     for k in np.flatnonzero(codec.used(design) > 0):
         if codec.numeric[k].type == "int":
             continue
@@ -572,10 +572,8 @@ def _swept_structures(codec, drawn, picture, plan, values=(0.0, 0.25, 0.5, 0.75,
                 des, pat = build_accepted(codec.decode(cats, u))
             except GarmentError:
                 continue
-            key = tuple(map(tuple, _structure(pat)))
-            if key in seen or not is_valid(validate(pat, warnings=False)):
+            if _structure(pat) == have or not is_valid(validate(pat, warnings=False)):
                 continue
-            seen.add(key)
             diff = picture_difference(pat, picture)
             if diff is None or diff > MATCH_LIMIT:
                 continue
