@@ -546,6 +546,29 @@ def _structure(pattern) -> list:
     return sorted((n, len(p.edges)) for n, p in pattern.panels.items())
 
 
+def _drawn_candidate(codec, cats, nums, picture, plan, keep):
+    """Build ``(cats, nums)`` and, where it builds into a valid pattern whose
+    (name, edge count) list ``keep`` accepts, draw it against ``picture``.
+    Returns (whether a picture was drawn, its difference, the candidate as
+    (score, design, pattern, cats, nums), score = difference plus
+    :data:`MATCH_PLAN_WEIGHT` a step of plan distance); None for what is missing."""
+    from aipparel.garments import GarmentError
+    from aipparel.garments.builder import build_accepted
+    from aipparel.pattern.validate import is_valid, validate
+
+    try:
+        design, pattern = build_accepted(codec.decode(cats, nums))
+    except GarmentError:
+        return False, None, None
+    if not keep(_structure(pattern)) or not is_valid(validate(pattern, warnings=False)):
+        return False, None, None
+    diff = picture_difference(pattern, picture)
+    if diff is None:
+        return True, None, None
+    score = diff + (0 if plan is None else MATCH_PLAN_WEIGHT * plan_distance(pattern, plan))
+    return True, diff, (score, design, pattern, cats, nums)
+
+
 def _swept_structures(codec, drawn, picture, plan, values=(0.0, 0.25, 0.5, 0.75, 1.0)):
     """From ``drawn`` (score, design, pattern, cats, nums), the candidate whose
     picture is nearest to ``picture``: set each measure the design uses to each
@@ -553,10 +576,6 @@ def _swept_structures(codec, drawn, picture, plan, values=(0.0, 0.25, 0.5, 0.75,
     panels or edge counts that changes (a skirt's slits and darts, where a
     sleeve meets the bodice: edge counts that follow measures); the nearest
     picture of them all is the answer."""
-    from aipparel.garments import GarmentError
-    from aipparel.garments.builder import build_accepted
-    from aipparel.pattern.validate import is_valid, validate
-
     _, design, pattern, cats, nums = drawn
     best = drawn
     have = _structure(pattern)
@@ -568,18 +587,9 @@ def _swept_structures(codec, drawn, picture, plan, values=(0.0, 0.25, 0.5, 0.75,
                 continue
             u = nums.copy()
             u[k] = v
-            try:
-                des, pat = build_accepted(codec.decode(cats, u))
-            except GarmentError:
-                continue
-            if _structure(pat) == have or not is_valid(validate(pat, warnings=False)):
-                continue
-            diff = picture_difference(pat, picture)
-            if diff is None or diff > MATCH_LIMIT:
-                continue
-            total = diff + (0 if plan is None else MATCH_PLAN_WEIGHT * plan_distance(pat, plan))
-            if total < best[0]:
-                best = (total, des, pat, cats, u)
+            _, diff, cand = _drawn_candidate(codec, cats, u, picture, plan, lambda s: s != have)
+            if cand is not None and diff <= MATCH_LIMIT and cand[0] < best[0]:
+                best = cand
     return best
 
 
@@ -589,11 +599,7 @@ def _refine_measures(codec, drawn, picture, plan, budget: int):
     up and down (by a tenth of its range, then a thirtieth) and keep a step
     whose picture is nearer and whose panels and edge counts stay the same;
     until no step helps or ``budget`` pictures are drawn."""
-    from aipparel.garments import GarmentError
-    from aipparel.garments.builder import build_accepted
-    from aipparel.pattern.validate import is_valid, validate
-
-    score, design, pattern, cats, nums = drawn
+    _, design, pattern, cats, nums = drawn
     best = drawn
     have = _structure(pattern)
     used = np.flatnonzero(codec.used(design) > 0)
@@ -610,23 +616,12 @@ def _refine_measures(codec, drawn, picture, plan, budget: int):
                     u[k] = np.clip(u[k] + d, 0.0, 1.0)
                     if u[k] == nums[k]:
                         continue
-                    try:
-                        des, pat = build_accepted(codec.decode(cats, u))
-                    except GarmentError:
-                        continue
-                    if _structure(pat) != have or not is_valid(validate(pat, warnings=False)):
-                        continue
-                    diff = picture_difference(pat, picture)
-                    count += 1
-                    if diff is None:
-                        continue
-                    total = diff + (
-                        0 if plan is None else MATCH_PLAN_WEIGHT * plan_distance(pat, plan)
+                    drew, _, cand = _drawn_candidate(
+                        codec, cats, u, picture, plan, lambda s: s == have
                     )
-                    if total < best[0]:
-                        best = (total, des, pat, cats, u)
-                        nums = u
-                        improved = True
+                    count += drew
+                    if cand is not None and cand[0] < best[0]:
+                        best, nums, improved = cand, u, True
                         break
     return best
 
