@@ -5,8 +5,9 @@ the drape is sound.
 descent solver (:class:`newton.solvers.SolverVBD`), on Warp's CPU backend here and
 on CUDA where there is a GPU. The garment is Newton cloth (``add_cloth_mesh``: a
 membrane per triangle, and a bending term per inner edge where ``bend_ke`` > 0);
-the body is a static triangle-mesh shape; seams are Newton springs. Nothing here integrates or solves:
-this module schedules the engine and measures what it returns.
+the body is a static triangle-mesh shape; seams are Newton springs. Nothing
+here integrates or solves: this module schedules the engine and measures what it
+returns.
 
 **Schedule** (SI units inside, cm outside; ``dt`` = 1/300 s):
 

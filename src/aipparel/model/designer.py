@@ -342,7 +342,7 @@ def structural_parameters(codec: DesignCodec, designs, log=None) -> list[int]:
 
     def items(design):
         try:
-            return sorted((n, len(p.edges)) for n, p in build(design).panels.items())
+            return _structure(build(design))
         except GarmentError:
             return None
 
@@ -543,6 +543,7 @@ def build_design(
 
 
 def _structure(pattern) -> list:
+    """A pattern's (panel name, edge count) pairs, sorted: what decides Accuracy."""
     return sorted((n, len(p.edges)) for n, p in pattern.panels.items())
 
 
