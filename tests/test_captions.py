@@ -205,6 +205,28 @@ def test_reference_everyday_names(
 # --- lengths as worn ----------------------------------------------------------
 
 
+@pytest.mark.parametrize("style", ["complete", "listing"])
+def test_complete_descriptions_say_every_keyword_the_title_does_not(style: str) -> None:
+    """The waistband, and the heads an everyday name leaves out ("a dress" says
+    neither the skirt nor its length), are said in so many words."""
+    values, pattern = built(
+        {
+            "meta.upper": "FittedShirt",
+            "meta.wb": "FittedWB",
+            "meta.bottom": "PencilSkirt",
+            "pencil-skirt.length": 0.6,
+        }
+    )
+    for seed in range(30):
+        c = caption(values, seed, pattern=pattern, style=style)
+        text = c.description.lower()
+        assert "waistband" in " ".join(c.keywords)
+        assert "waist band" in text or "waistband" in text, c.description
+        assert set(c.attributes["description"]["mentioned"]) == set(c.keywords)
+        assert "pencil" in text, c.description
+        assert not findings(c, pattern), c.description
+
+
 @pytest.mark.parametrize("shirt_length", [1.5, 2.0, 2.5])
 def test_skirt_under_a_long_shirt_gets_the_length_where_its_hem_ends(
     shirt_length: float,

@@ -509,6 +509,31 @@ def test_sleeve_band_words_are_the_measured_ones() -> None:
         assert f"{words['src']} sleeves into" in f and f"into {words['dst']} sleeves" in f, f
 
 
+@pytest.mark.parametrize(("length", "change"), [(0.6, "longer"), (0.6, "shorter")])
+def test_pants_band_words_are_the_measured_ones(length: float, change: str) -> None:
+    """A length edit that takes trousers into another band names both, as the
+    captions do ("turn the cropped trousers into full-length trousers")."""
+    d = design({"meta.bottom": "Pants", "pants.length": length})
+    src, dst, m = _pair(d, f"pants_length: {change}")
+    before, after = (
+        edits.pants_keyword(edits.band(measure(p).bottom_length, edits.PANTS_LENGTHS))
+        for p in (src, dst)
+    )
+    assert before != after
+    turned = [
+        (f, r)
+        for seed in range(60)
+        for f, r in [edits.instructions(d, m, seed, source_pattern=src, edited_pattern=dst)]
+        if " into " in f or " into " in r
+    ]
+    assert turned
+    for f, r in turned:
+        if " into " in f:
+            assert f"{before} into {after}" in f, f
+        if " into " in r:
+            assert f"{after} into {before}" in r, r
+
+
 def test_symmetry_names_every_difference() -> None:
     asym = design(
         {

@@ -140,6 +140,7 @@ from aipparel.data.rules import (
     SLIT,
     WIDE_BAND,
     band,
+    pants_keyword,
     with_article,
 )
 from aipparel.garments import DesignError, DesignSpace, GarmentError, make_body
@@ -642,9 +643,18 @@ def _pants_length_say(
     b: Mapping, a: Mapping, m: Modification, g: _Measured = _UNMEASURED
 ) -> tuple[_Say, _Say]:
     longer = m.change == "longer"
-    fwd = _length_say(_pants_noun(g.before), longer, _amounts(m.rule, g), ())
-    rev = _length_say(_pants_noun(g.after), not longer, _amounts(m.rule, g, True), ())
+    bands = _bands((_pants_band(g.before), _pants_band(g.after)))
+    fwd = _length_say(_pants_noun(g.before), longer, _amounts(m.rule, g), bands)
+    rev = _length_say(_pants_noun(g.after), not longer, _amounts(m.rule, g, True), bands[::-1])
     return fwd, rev
+
+
+def _pants_band(m: Measures | None) -> str | None:
+    """The measured trousers' length keyword, as the captions say it ("knee-length
+    shorts", "full-length trousers"); None unmeasured."""
+    if m is None or m.bottom_length is None:
+        return None
+    return pants_keyword(band(m.bottom_length, PANTS_LENGTHS))
 
 
 def _measured_band(m: Measures | None, table: tuple, top: bool = False) -> str | None:

@@ -558,15 +558,20 @@ def _in_name(phrase: str, facts: Mapping, traits: list[Trait]) -> set[str]:
 
 
 def _complete(title: str, name: str, traits: list[Trait], rng: random.Random) -> tuple[str, set]:
-    a_name = _a(rng.choice((title, title, name)))
+    """Every trait said: the title says the heads; an everyday name in its place
+    ("a dress") leaves the heads it does not contain to the part sentences."""
+    opened = rng.choice((title, title, name))
+    a_name = _a(opened)
     opening = rng.choice(_OPEN).format(a_name=a_name, A_name=a_name[:1].upper() + a_name[1:])
-    parts = [p for p in _PART_NOUNS if any(t.part == p and not t.head for t in traits)]
+    named = {t.keyword for t in traits if t.head and (opened == title or t.keyword in opened)}
+    said = [t for t in traits if t.keyword not in named]
+    parts = [p for p in _PART_NOUNS if any(t.part == p for t in said)]
     if rng.random() < 0.5:
         rng.shuffle(parts)
     sentences = [opening]
-    mentioned = {t.keyword for t in traits if t.head}
+    mentioned = set(named)
     for part in parts:
-        items = [t for t in traits if t.part == part and not t.head]
+        items = [t for t in said if t.part == part]
         phrases = [_a(_say(t, rng)) for t in items]
         mentioned.update(t.keyword for t in items)
         rng.shuffle(phrases)
@@ -678,7 +683,10 @@ def describe(
             + " ".join(more)
         )
     text = _spell(_typed(text, rng) if style in ("partial", "request") else text, spelling)
-    mentioned |= {t.keyword for t in traits if t.head}
+    if style == "listing":  # the title says the heads
+        mentioned |= {t.keyword for t in traits if t.head}
+    elif style != "complete":  # a name says its heads only where it names them
+        mentioned |= {t.keyword for t in traits if t.head and t.keyword in text.lower()}
     return Phrased(text, style, tuple(sorted(mentioned)), spelling)
 
 

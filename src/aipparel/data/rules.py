@@ -253,7 +253,7 @@ def _top_traits(v: dict, m: Measures) -> tuple[list[Trait], dict]:
         length = band(m.top_length if m.top_length is not None else 1.0, SHIRT_LENGTHS)
         facts["shirt_length"] = length
         traits.append(
-            _t("top", f"{length} shirt", f"{length} shirt", f"{length} loose top", head=True)
+            _t("top", f"{length} shirt", f"{length} shirt", f"{length} top", head=True)
         )
         if m.torso_width_ratio is not None and m.torso_width_ratio > LOOSE_SHIRT:
             facts["loose"] = True
@@ -567,11 +567,17 @@ def _skirt_traits(v: dict, bottom: str, m: Measures) -> tuple[list[Trait], str]:
     return traits, length
 
 
+def pants_keyword(length: str) -> str:
+    """The keyword of trousers in a ``PANTS_LENGTHS`` band ("knee-length shorts",
+    "full-length trousers")."""
+    return {"short": "shorts", "knee-length": "knee-length shorts"}.get(length, f"{length} trousers")
+
+
 def _pants_traits(v: dict, m: Measures) -> tuple[list[Trait], str]:
     p = v["pants"]
     length = band(_measured_bottom(v, "Pants", m), PANTS_LENGTHS)
     noun = "shorts" if length in ("short", "knee-length") else "trousers"
-    kw = {"short": "shorts", "knee-length": "knee-length shorts"}.get(length, f"{length} trousers")
+    kw = pants_keyword(length)
     syn = {"short": "short shorts", "knee-length": "bermuda shorts"}.get(length, f"{length} pants")
     traits = [_t("bottom", kw, kw, syn, head=True)]
     if p["width"] > WIDE_LEG:
@@ -635,7 +641,7 @@ def traits(
         size = "wide " if width > WIDE_BAND[1] else "narrow " if width < WIDE_BAND[0] else ""
         kind = "fitted" if wb == "FittedWB" else "straight"
         kw = f"{size}{kind} waistband"
-        out.append(_t("waist", kw, kw, f"{size}{kind} waist band", head=True))
+        out.append(_t("waist", kw, kw, f"{size}{kind} waist band"))
     if bottom == "Pants":
         bt, facts["bottom_length"] = _pants_traits(v, m)
         facts["bottom_band"] = band(_measured_bottom(v, bottom, m), PANTS_LENGTHS)
@@ -690,7 +696,8 @@ def _title(v: dict, facts: dict, out: list[Trait]) -> str:
         return heads["bottom"]
     if bottom:
         return _skirt_phrase(v, bottom, heads)
-    return heads.get("waist", "waistband")  # a lone waistband (GarmentCode rejects these as empty)
+    # a lone waistband (GarmentCode rejects these as empty)
+    return next((t.keyword for t in out if t.part == "waist"), "waistband")
 
 
 def _skirt_phrase(v: dict, bottom: str, heads: dict[str, str]) -> str:
