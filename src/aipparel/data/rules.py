@@ -252,9 +252,7 @@ def _top_traits(v: dict, m: Measures) -> tuple[list[Trait], dict]:
     else:
         length = band(m.top_length if m.top_length is not None else 1.0, SHIRT_LENGTHS)
         facts["shirt_length"] = length
-        traits.append(
-            _t("top", f"{length} shirt", f"{length} shirt", f"{length} top", head=True)
-        )
+        traits.append(_t("top", f"{length} shirt", f"{length} shirt", f"{length} top", head=True))
         if m.torso_width_ratio is not None and m.torso_width_ratio > LOOSE_SHIRT:
             facts["loose"] = True
             traits.append(_t("top", "loose fit", "loose, roomy fit", "relaxed wide cut"))
@@ -570,7 +568,9 @@ def _skirt_traits(v: dict, bottom: str, m: Measures) -> tuple[list[Trait], str]:
 def pants_keyword(length: str) -> str:
     """The keyword of trousers in a ``PANTS_LENGTHS`` band ("knee-length shorts",
     "full-length trousers")."""
-    return {"short": "shorts", "knee-length": "knee-length shorts"}.get(length, f"{length} trousers")
+    return {"short": "shorts", "knee-length": "knee-length shorts"}.get(
+        length, f"{length} trousers"
+    )
 
 
 def _pants_traits(v: dict, m: Measures) -> tuple[list[Trait], str]:
