@@ -528,6 +528,7 @@ def test_pants_band_words_are_the_measured_ones(length: float, change: str) -> N
     ]
     assert turned
     for f, r in turned:
+        assert check_edits.check_edit(src, dst, m.rule, f, r) == [], (f, r)
         if " into " in f:
             assert f"{before} into {after}" in f, f
         if " into " in r:
