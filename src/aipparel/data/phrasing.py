@@ -570,13 +570,15 @@ def _complete(title: str, name: str, traits: list[Trait], rng: random.Random) ->
         rng.shuffle(parts)
     sentences = [opening]
     mentioned = set(named)
-    for part in parts:
+    frames = rng.sample(_PART_FRAMES, len(parts))
+    for part, frame in zip(parts, frames, strict=True):
         items = [t for t in said if t.part == part]
-        phrases = [_a(_say(t, rng)) for t in items]
+        # a head by its keyword: its phrases open a title ("floor-sweeping fitted
+        # pencil skirt") and would say again, or say wrongly, what traits say
+        phrases = [_a(t.keyword if t.head else _say(t, rng)) for t in items]
         mentioned.update(t.keyword for t in items)
         rng.shuffle(phrases)
         text = _join(phrases, rng)
-        frame = rng.choice(_PART_FRAMES)
         plural = len(phrases) > 1 or _plural(phrases[0])
         sentences.append(
             frame.format(
