@@ -136,3 +136,65 @@ def test_train_planner_answers_bad_input_in_one_line(tmp_path) -> None:
     assert r.exit_code != 0
     assert "not a saved AIpparel model" in r.output
     assert "Traceback" not in r.output
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("I'd rather have 5 tiers instead of 6.", [(5, "tier", False), (6, "tier", False)]),
+        ("Go for a 15-panel skirt.", [(15, "panel", False)]),
+        ("change the tiered skirt from 2 to 3 levels", [(2, "tier", False), (3, "tier", False)]),
+        ("increase the number of inserts in the skirt by 8", [(8, "godet", True)]),
+        ("add two more godets, 6 in total", [(2, "godet", False), (6, "godet", False)]),
+        (
+            "A one-shoulder dress, 12 triangular godets. Cut from 14 pattern pieces, about 88 cm "
+            "long, 15% longer. 40 panels",
+            [(12, "godet", False), (14, "piece", False), (24, "panel", False)],
+        ),
+        ("Make the sleeves about 8 cm longer", []),
+        ("", []),
+    ],
+)
+def test_text_numbers_reads_counts_not_measures(text: str, expected: list) -> None:
+    from aipparel.model.planner import NUMBER_KINDS, NUMBER_MAX, NUMBER_SLOTS, text_numbers
+
+    v = text_numbers(text)
+    width = NUMBER_MAX + len(NUMBER_KINDS) + 2
+    assert v.shape == (NUMBER_SLOTS * width,)
+    kinds = [*NUMBER_KINDS, "other"]
+    got = []
+    for slot in range(NUMBER_SLOTS):
+        seg = v[slot * width : (slot + 1) * width]
+        if seg.any():
+            assert seg[:NUMBER_MAX].sum() == 1 and seg[NUMBER_MAX : width - 1].sum() == 1
+            n = int(seg[:NUMBER_MAX].argmax()) + 1
+            got.append((n, kinds[int(seg[NUMBER_MAX : width - 1].argmax())], bool(seg[-1])))
+    assert got == expected
+
+
+def test_a_planner_with_numbers_reads_them() -> None:
+    """The number features sit between the pooled states and the source, so an
+    edit's source (and the designer's plan) stay where they were counted from."""
+    from aipparel.model.planner import (
+        NUMBER_FEATURES,
+        Planner,
+        PlannerConfig,
+        plan_inputs,
+        text_input,
+    )
+
+    cfg = PlannerConfig(image_cells=4, source_skip=True, numbers=NUMBER_FEATURES)
+    pooled = np.ones(2 * cfg.text_dim, dtype=np.float32)
+    source = [("skirt_front", 4)]
+    a = plan_inputs(cfg, None, text_input(cfg, pooled, "a 4-tier skirt"), source)[1]
+    b = plan_inputs(cfg, None, text_input(cfg, pooled, "a 5-tier skirt"), source)[1]
+    none = plan_inputs(cfg, None, None, source)[1]
+    assert len(a) == len(none) == cfg.in_dim - cfg.image_cells * cfg.cell_dim
+    assert not np.array_equal(a, b)
+    assert np.array_equal(a[-3 - 2 * cfg.n :], b[-3 - 2 * cfg.n :])  # the source part
+    net = Planner(cfg)
+    img = torch.zeros((2, cfg.image_cells, cfg.image_dim))
+    present, _ = net(img, torch.from_numpy(np.stack([a, b])))
+    assert present.shape == (2, cfg.n)
+    # without number features the text part is the pooled states alone
+    assert text_input(PlannerConfig(), pooled, "a 4-tier skirt") is pooled

@@ -269,12 +269,15 @@ class DesignerConfig:
     #: width of the picture reader's features it reads (0: none;
     #: :class:`aipparel.model.picture_reader.PictureReader`)
     picture_dim: int = 0
+    #: width of the text's number features (0: none; :func:`aipparel.model.planner.text_numbers`)
+    numbers: int = 0
 
     @property
     def in_dim(self) -> int:
         return (
             self.image_cells * self.cell_dim
             + 2 * self.text_dim
+            + self.numbers
             + 2 * self.n_classes
             + 3
             + self.picture_dim
@@ -654,6 +657,7 @@ def designed(
     pixel_values=None,
     fit_builds: int = FIT_BUILDS,
     match_pictures: bool = True,
+    texts=None,
 ):
     """Per prompt the pattern the model's designer builds, or None: where the model
     has no designer (for an edit: no design reader and editor), or where no
@@ -674,9 +678,11 @@ def designed(
     design (0: the design reader's reading as it is). ``match_pictures``: a
     picture's answer is the candidate whose own picture is nearest to it
     (:func:`build_design`'s ``picture``); False: the candidate nearest to the plan.
+    ``texts``: the prompts' texts (None where a prompt has none), whose numbers
+    the networks trained with them read (:func:`aipparel.model.planner.text_numbers`).
     Returns (patterns, the plans used or None)."""
     from aipparel.model.generation import plans_for
-    from aipparel.model.planner import plan_inputs, pooled_text
+    from aipparel.model.planner import plan_inputs, pooled_text, text_input
 
     designer = getattr(model, "designer", None)
     reader = getattr(model, "design_reader", None)
@@ -684,13 +690,16 @@ def designed(
     out = [None] * len(prompts)
     rng = np.random.default_rng(seed)
     if isinstance(plans, str):
-        plans = plans_for(model, prompts, encoder_features, text_features, text_mask)
+        plans = plans_for(model, prompts, encoder_features, text_features, text_mask, texts)
     structural = tuple(designer.config.structural) if designer is not None else ()
 
     def pooled(i):
         if text_features is None or prompts[i].text_positions is None:
             return None
         return pooled_text(text_features[i][text_mask[i]].float().cpu().numpy())
+
+    def raw(i):
+        return None if texts is None else texts[i]
 
     def build(codec, probs, values, i, picture=None):
         if temperature > 0:
@@ -714,20 +723,21 @@ def designed(
         and pixel_values is not None
     ):
         pictures = model.picture_reader.embed_pixels(pixel_values.float().cpu()).numpy()
-    rows, imgs, rests, pics, edits, edit_texts = [], [], [], [], [], []
+    rows, imgs, rests, pics, edits, edit_texts, edit_pooled = [], [], [], [], [], [], []
     for i, p in enumerate(prompts):
         if p.source_span is not None:
             text = pooled(i) if reader is not None and editor is not None else None
             if text is not None:
                 edits.append(i)
-                edit_texts.append(text)
+                edit_pooled.append(text)
+                edit_texts.append(text_input(editor.config, text, raw(i)))
             continue
         if designer is None:
             continue
         image = None
         if encoder_features is not None and len(p.image_positions):
             image = encoder_features[i].float().cpu().numpy()
-        text = pooled(i)
+        text = text_input(designer.config, pooled(i), raw(i))
         if image is None and text is None:
             continue
         img, rest = plan_inputs(designer.config, image, text, None)
@@ -769,9 +779,9 @@ def designed(
         codes = np.stack(
             [source_codes(reader.codec, probs[k], values[k]) for k in range(len(edits))]
         )
-        texts = np.stack(edit_texts).astype(np.float32)
-        probs, values = editor.predict(torch.from_numpy(texts), torch.from_numpy(codes))
-        kept = _kept(model, texts, sources)
+        instructions = np.stack(edit_texts).astype(np.float32)
+        probs, values = editor.predict(torch.from_numpy(instructions), torch.from_numpy(codes))
+        kept = _kept(model, np.stack(edit_pooled).astype(np.float32), sources)
         for k, i in enumerate(edits):
             pattern = build(editor.codec, probs[k], values[k], i)
             if pattern is not None and kept is not None:
@@ -918,10 +928,12 @@ class EditorConfig:
     dropout: float = 0.1
     n_logits: int = 0
     n_numeric: int = 0
+    #: width of the instruction's number features (0: none; :func:`aipparel.model.planner.text_numbers`)
+    numbers: int = 0
 
     @property
     def in_dim(self) -> int:
-        return 2 * self.text_dim + self.n_logits + self.n_numeric
+        return 2 * self.text_dim + self.numbers + self.n_logits + self.n_numeric
 
 
 class DesignEditor(_Heads):
@@ -942,8 +954,9 @@ class DesignEditor(_Heads):
         self.keep_option = nn.Parameter(torch.full((c.n_logits,), 4.0))
 
     def forward(self, text: torch.Tensor, source: torch.Tensor):
-        """``text`` (B, 2 text_dim), ``source`` (B, n_logits + n_numeric): the
-        source's option probabilities then its values."""
+        """``text`` (B, 2 text_dim + numbers): the instruction's pooled states and
+        number features; ``source`` (B, n_logits + n_numeric): the source's option
+        probabilities then its values."""
         c = self.config
         h = self.body(torch.cat([text, source], dim=-1))
         src_probs, src_values = source[:, : c.n_logits], source[:, c.n_logits :]

@@ -245,12 +245,18 @@ class PlanFollower:
             self.k += 1
 
 
-def plans_for(model, prompts, encoder_features, text_features, text_mask):
-    """The model's planner's plan for every prompt (None where the model has none)."""
+def plans_for(model, prompts, encoder_features, text_features, text_mask, texts=None):
+    """The model's planner's plan for every prompt (None where the model has none);
+    ``texts``: the prompts' texts, whose numbers a planner may read."""
     planner = getattr(model, "planner", None)
     if planner is None:
         return None
-    from aipparel.model.planner import plan_inputs, pooled_text, prompt_source_items
+    from aipparel.model.planner import (
+        plan_inputs,
+        pooled_text,
+        prompt_source_items,
+        text_input,
+    )
 
     cfg = planner.config
     imgs, rests = [], []
@@ -261,7 +267,7 @@ def plans_for(model, prompts, encoder_features, text_features, text_mask):
         text = None
         if text_features is not None and p.text_positions is not None:
             real = text_features[i][text_mask[i]].float().cpu().numpy()
-            text = pooled_text(real)
+            text = text_input(cfg, pooled_text(real), None if texts is None else texts[i])
         source = prompt_source_items(model.tokenizer, p.input_ids, p.source_span)
         img, rest = plan_inputs(cfg, image, text, source)
         imgs.append(img)
@@ -448,6 +454,7 @@ def generate(
             seed or 0,
             plans,
             pixel_values=pixel_values,
+            texts=texts,
         )
         if any(p is not None for p in built):
             # a design that builds is the answer (an edit's only where it is the
@@ -498,7 +505,7 @@ def generate(
                     results[i] = Generated(built[i], [], "(designed)") if fallback else g
             return results
     if isinstance(plans, str):
-        plans = plans_for(model, prompts, encoder_features, text_features, text_mask)
+        plans = plans_for(model, prompts, encoder_features, text_features, text_mask, texts)
     followers = None
     if grammar is not None and plans is not None:
         table = getattr(model, "stitch_table", None) if stitch_plans else None

@@ -19,6 +19,9 @@ One input vector per sample, each part zero where the sample has none:
   encoder's token states, their mean and their maximum over the real tokens;
 - an edit's source pattern: per panel class, present or not, and its edge count
   / 16;
+- the integers the text names (:func:`text_numbers`: "13 panels", "a 4-tier
+  skirt", "5 tiers instead of 6"), where the planner was trained with them
+  (``PlannerConfig.numbers``): pooled states blur one number into another;
 - three flags: a picture, a text, a source.
 
 Out: per panel class a presence logit and logits over 0 to ``max_edges - 1``
@@ -30,6 +33,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -41,6 +45,7 @@ from aipparel.tokenizer import vocab as V
 from aipparel.tokenizer.commands import PANEL_CLASSES, canonical_order
 
 __all__ = [
+    "NUMBER_FEATURES",
     "PLANNER_CONFIG",
     "PLANNER_WEIGHTS",
     "Planner",
@@ -54,6 +59,8 @@ __all__ = [
     "save_net",
     "source_plan",
     "target_arrays",
+    "text_input",
+    "text_numbers",
 ]
 
 PLANNER_WEIGHTS = "planner.safetensors"
@@ -76,6 +83,9 @@ class PlannerConfig:
     #: an edit's source panels and edge counts also go straight to the outputs,
     #: through one learned weight per class (keeping a panel is then easy to learn)
     source_skip: bool = False
+    #: width of the text's number features after its pooled states (0: none;
+    #: NUMBER_FEATURES: :func:`text_numbers`)
+    numbers: int = 0
 
     @property
     def n(self) -> int:
@@ -83,7 +93,7 @@ class PlannerConfig:
 
     @property
     def in_dim(self) -> int:
-        return self.image_cells * self.cell_dim + 2 * self.text_dim + 2 * self.n + 3
+        return self.image_cells * self.cell_dim + 2 * self.text_dim + self.numbers + 2 * self.n + 3
 
 
 class Planner(nn.Module):
@@ -115,7 +125,7 @@ class Planner(nn.Module):
         h = self.body(x)
         present, edges = self.present(h), self.edges(h).view(-1, c.n, c.max_edges)
         if c.source_skip:
-            at = 2 * c.text_dim
+            at = 2 * c.text_dim + c.numbers
             src = rest[:, at : at + c.n]
             counts = (rest[:, at + c.n : at + 2 * c.n] * SOURCE_EDGE_SCALE).round().long()
             onehot = nn.functional.one_hot(counts.clamp(0, c.max_edges - 1), c.max_edges)
@@ -200,6 +210,69 @@ def pooled_text(states: np.ndarray) -> np.ndarray:
     return np.concatenate([states.mean(0), states.max(0)])
 
 
+#: the integers a text names, in up to NUMBER_SLOTS slots (those that count a
+#: kind first, then the others, each in the order of the text): per slot a
+#: one-hot of the number (1 to NUMBER_MAX, larger ones at NUMBER_MAX), one of
+#: what it counts (NUMBER_KINDS: the first such word of the three after it, else
+#: the last of the six before it; or something else) and whether "by" comes before
+#: it ("increase the godets by 8"). Measures ("about 8 cm", "15%") are left out.
+NUMBER_SLOTS = 3
+NUMBER_MAX = 24
+NUMBER_KINDS = {
+    "panel": ("panel", "panels", "gore", "gores"),
+    "piece": ("piece", "pieces"),
+    "godet": ("godet", "godets", "insert", "inserts", "wedge", "wedges"),
+    "tier": ("tier", "tiers", "level", "levels", "layer", "layers"),
+}
+NUMBER_FEATURES = NUMBER_SLOTS * (NUMBER_MAX + len(NUMBER_KINDS) + 2)
+_WORD_VALUES = {
+    w: i
+    for i, w in enumerate(
+        "zero one two three four five six seven eight nine ten eleven twelve thirteen "
+        "fourteen fifteen sixteen seventeen eighteen nineteen twenty".split()
+    )
+}
+_UNITS = {"cm", "cms", "mm", "inch", "inches", "%", "percent", "per"}
+_KIND_OF = {w: k for k, (name, words) in enumerate(NUMBER_KINDS.items()) for w in words}
+_WORDS = re.compile(r"[a-z]+|\d+|%")
+
+
+def text_numbers(text: str | None) -> np.ndarray:
+    """(NUMBER_FEATURES,) the integers ``text`` names (see ``NUMBER_SLOTS``)."""
+    out = np.zeros(NUMBER_FEATURES, dtype=np.float32)
+    words = _WORDS.findall((text or "").lower())
+    found = []
+    for i, w in enumerate(words):
+        n = int(w) if w.isdigit() else _WORD_VALUES.get(w)
+        if not n or (i + 1 < len(words) and words[i + 1] in _UNITS):
+            continue
+        ahead = [x for x in words[i + 1 : i + 4] if x in _KIND_OF]
+        behind = [x for x in words[max(i - 6, 0) : i] if x in _KIND_OF]
+        kind = _KIND_OF[ahead[0]] if ahead else _KIND_OF[behind[-1]] if behind else None
+        found.append((kind is None, i, n, kind, i > 0 and words[i - 1] == "by"))
+    width = NUMBER_MAX + len(NUMBER_KINDS) + 2
+    for slot, (_, _, n, kind, by) in enumerate(sorted(found)[:NUMBER_SLOTS]):
+        at = slot * width
+        out[at + min(n, NUMBER_MAX) - 1] = 1.0
+        out[at + NUMBER_MAX + (len(NUMBER_KINDS) if kind is None else kind)] = 1.0
+        out[at + width - 1] = float(by)
+    return out
+
+
+def text_input(config, pooled: np.ndarray | None, text: str | None) -> np.ndarray | None:
+    """The text part of a network's input: ``pooled`` (:func:`pooled_text`, None
+    for no text), followed by :func:`text_numbers` of ``text`` where ``config``
+    (any config with a ``numbers`` width) reads them."""
+    if pooled is None:
+        return None
+    width = getattr(config, "numbers", 0)
+    if not width:
+        return pooled
+    if width != NUMBER_FEATURES:
+        raise ValueError(f"numbers: {width} wide, this code writes {NUMBER_FEATURES}")
+    return np.concatenate([np.asarray(pooled, dtype=np.float32), text_numbers(text)])
+
+
 def source_plan(items) -> tuple[np.ndarray, np.ndarray]:
     """(presence, edge count / 16) per class of a pattern given as (name, edge
     count) pairs; names outside the classes are left out."""
@@ -220,12 +293,13 @@ def plan_inputs(
     source: list[tuple[str, int]] | None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """One sample's (image (cells, image_dim), rest) arrays: ``image`` the grid
-    features or None, ``text`` :func:`pooled_text` or None, ``source`` an edit's
+    features or None, ``text`` :func:`text_input` or None, ``source`` an edit's
     (name, edge count) pairs or None."""
     img = np.zeros((config.image_cells, config.image_dim), dtype=np.float32)
     if image is not None:
         img[:] = np.asarray(image, dtype=np.float32).reshape(config.image_cells, config.image_dim)
-    txt = np.zeros(2 * config.text_dim, dtype=np.float32) if text is None else text
+    width = 2 * config.text_dim + getattr(config, "numbers", 0)
+    txt = np.zeros(width, dtype=np.float32) if text is None else text
     present, edges = source_plan(source or [])
     flags = np.array([image is not None, text is not None, source is not None], dtype=np.float32)
     return img, np.concatenate([txt.astype(np.float32), present, edges, flags])

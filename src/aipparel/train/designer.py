@@ -40,7 +40,7 @@ from aipparel.model.designer import (
     plan_input,
     structural_parameters,
 )
-from aipparel.model.planner import PlannerConfig
+from aipparel.model.planner import NUMBER_FEATURES, PlannerConfig, text_numbers
 from aipparel.model.tasks import TASKS
 from aipparel.train.planner import (
     PlannerData,
@@ -129,6 +129,11 @@ def _garments(shards, split: str, n: int):
     return out
 
 
+def _with_numbers(pooled: np.ndarray, text: str) -> np.ndarray:
+    """An instruction's editor input: its pooled states and its numbers."""
+    return np.concatenate([pooled, text_numbers(text)])
+
+
 def _with_plans(planner, data: PlannerData, rows: np.ndarray, batch: int = 2048) -> None:
     """Write the garment planner's plan for each of ``rows`` into its rest vector
     where an edit's source panels go (:func:`plan_input`): the designer reads it."""
@@ -214,7 +219,9 @@ def train_designer(
     model = AIpparelModel.from_pretrained(model_dir)
     reader = getattr(model, "picture_reader", None)
     cells = model.config.n_image_tokens if model.vision is not None else 1
-    pconfig = PlannerConfig(image_cells=max(int(cells), 1))
+    # the designer reads the rest vector the planner reads (numbers included)
+    numbers = model.planner.config.numbers if model.planner is not None else NUMBER_FEATURES
+    pconfig = PlannerConfig(image_cells=max(int(cells), 1), numbers=numbers)
     codec = DesignCodec()
     splits = {}
     for split in ("train", "validation"):
@@ -248,6 +255,7 @@ def train_designer(
             n_numeric=len(codec.numeric),
             reads_plan=model.planner is not None,
             picture_dim=reader.config.dim if getattr(train, "pictures", None) is not None else 0,
+            numbers=pconfig.numbers,
         )
     )
     opt = torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=weight_decay)
@@ -420,7 +428,11 @@ def train_design_edits(
                 log(f"  {split}: {k + 1}/{len(rows)} garments read")
         where = {r: k for k, r in enumerate(rows)}
         pooled = pooled_texts(data, sorted({data.text_of("edit", s) for s in data.pools["edit"]}))
-        edits = [(where[s.row], pooled[data.text_of("edit", s)], s) for s in data.pools["edit"]]
+        edits = [
+            (where[s.row], _with_numbers(pooled[t], t), s)
+            for s in data.pools["edit"]
+            if (t := data.text_of("edit", s)) is not None
+        ]
         ecats, enums, eused = [], [], []
         for k, _, s in edits:
             edited = data.rows[s.row].edits[s.edit]["edited_design"]
@@ -463,7 +475,9 @@ def train_design_edits(
 
     # the editor learns on true source designs; it is scored on the reader's
     src_all = np.concatenate([truth_codes(tr)[tr["source"]], truth_codes(va)[va["source"]]])
-    editor = DesignEditor(EditorConfig(n_logits=codec.n_logits, n_numeric=len(codec.numeric)))
+    editor = DesignEditor(
+        EditorConfig(n_logits=codec.n_logits, n_numeric=len(codec.numeric), numbers=NUMBER_FEATURES)
+    )
     e_tr, e_va = len(tr["source"]), len(va["source"])
     editor_history = _fit(
         editor, [cat("text"), src_all], cat("ecats"), cat("enums"), cat("eused"),

@@ -31,12 +31,14 @@ import numpy as np
 import torch
 
 from aipparel.model.planner import (
+    NUMBER_FEATURES,
     Planner,
     PlannerConfig,
     pattern_items,
     plan_inputs,
     pooled_text,
     target_arrays,
+    text_input,
 )
 from aipparel.model.tasks import IMAGE_TASKS, TASKS
 from aipparel.train.data import TrainingData, split_garments
@@ -148,7 +150,7 @@ def planner_data(
             text = data.text_of(task, s)
             source = pattern_items(data._pattern(s.row)) if task == "edit" else None
             answer = data._pattern(s.row, s.edit) if task == "edit" else data._pattern(s.row)
-            _, r = plan_inputs(config, None, None if text is None else texts[text], source)
+            _, r = plan_inputs(config, None, text_input(config, texts.get(text), text), source)
             r[-3] = float(task in IMAGE_TASKS)  # the picture flag (its features come by index)
             target = pattern_items(answer)
             p, e = target_arrays(target, config.max_edges)
@@ -257,7 +259,9 @@ def train_planner(
     model = AIpparelModel.from_pretrained(model_dir)
     # the picture grid the model's encoder gives (4 x 4 at 256 px)
     cells = model.config.n_image_tokens if model.vision is not None else 1
-    config = PlannerConfig(image_cells=max(int(cells), 1), source_skip=True)
+    config = PlannerConfig(
+        image_cells=max(int(cells), 1), source_skip=True, numbers=NUMBER_FEATURES
+    )
     splits = {}
     for split in ("train", "validation"):
         log(f"{split}: reading the samples and their cached features")
