@@ -160,7 +160,7 @@ def test_text_numbers_reads_counts_not_measures(text: str, expected: list) -> No
 
     v = text_numbers(text)
     width = NUMBER_MAX + len(NUMBER_KINDS) + 2
-    assert v.shape == (NUMBER_SLOTS * width,)
+    assert v.shape == (NUMBER_SLOTS * width + 4,)
     kinds = [*NUMBER_KINDS, "other"]
     got = []
     for slot in range(NUMBER_SLOTS):
@@ -170,6 +170,24 @@ def test_text_numbers_reads_counts_not_measures(text: str, expected: list) -> No
             n = int(seg[:NUMBER_MAX].argmax()) + 1
             got.append((n, kinds[int(seg[NUMBER_MAX : width - 1].argmax())], bool(seg[-1])))
     assert got == expected
+
+
+@pytest.mark.parametrize(
+    ("text", "cm", "pct"),
+    [
+        ("Make the sleeves about 8 cm longer", 8, None),
+        ("about 88 cm long, 15% longer, then 30 cm", 88, 15),
+        ("lengthen them by about 20 percent", None, 20),
+        ("a 4-tier skirt", None, None),
+    ],
+)
+def test_text_numbers_reads_the_first_length_and_percentage(text, cm, pct) -> None:
+    from aipparel.model.planner import NUMBER_FEATURES, text_numbers
+
+    tail = text_numbers(text)[NUMBER_FEATURES - 4 :]
+    for (present, value), want in zip(tail.reshape(2, 2), (cm, pct), strict=True):
+        assert present == (want is not None)
+        assert value == pytest.approx(0.0 if want is None else want / 100)
 
 
 def test_a_planner_with_numbers_reads_them() -> None:

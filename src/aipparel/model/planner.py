@@ -215,7 +215,9 @@ def pooled_text(states: np.ndarray) -> np.ndarray:
 #: one-hot of the number (1 to NUMBER_MAX, larger ones at NUMBER_MAX), one of
 #: what it counts (NUMBER_KINDS: the first such word of the three after it, else
 #: the last of the six before it; or something else) and whether "by" comes before
-#: it ("increase the godets by 8"). Measures ("about 8 cm", "15%") are left out.
+#: it ("increase the godets by 8"). Measures are not counts: after the slots
+#: come the first length in cm ("about 8 cm longer", "about 88 cm long") and the
+#: first percentage, each as (present, value / 100).
 NUMBER_SLOTS = 3
 NUMBER_MAX = 24
 NUMBER_KINDS = {
@@ -224,7 +226,7 @@ NUMBER_KINDS = {
     "godet": ("godet", "godets", "insert", "inserts", "wedge", "wedges"),
     "tier": ("tier", "tiers", "level", "levels", "layer", "layers"),
 }
-NUMBER_FEATURES = NUMBER_SLOTS * (NUMBER_MAX + len(NUMBER_KINDS) + 2)
+NUMBER_FEATURES = NUMBER_SLOTS * (NUMBER_MAX + len(NUMBER_KINDS) + 2) + 4
 _WORD_VALUES = {
     w: i
     for i, w in enumerate(
@@ -242,9 +244,14 @@ def text_numbers(text: str | None) -> np.ndarray:
     out = np.zeros(NUMBER_FEATURES, dtype=np.float32)
     words = _WORDS.findall((text or "").lower())
     found = []
+    measures: dict[str, int] = {}
     for i, w in enumerate(words):
         n = int(w) if w.isdigit() else _WORD_VALUES.get(w)
-        if not n or (i + 1 < len(words) and words[i + 1] in _UNITS):
+        unit = words[i + 1] if i + 1 < len(words) else None
+        if n is not None and unit in _UNITS:
+            measures.setdefault("%" if unit in ("%", "percent", "per") else "cm", n)
+            continue
+        if not n:
             continue
         ahead = [x for x in words[i + 1 : i + 4] if x in _KIND_OF]
         behind = [x for x in words[max(i - 6, 0) : i] if x in _KIND_OF]
@@ -256,6 +263,10 @@ def text_numbers(text: str | None) -> np.ndarray:
         out[at + min(n, NUMBER_MAX) - 1] = 1.0
         out[at + NUMBER_MAX + (len(NUMBER_KINDS) if kind is None else kind)] = 1.0
         out[at + width - 1] = float(by)
+    for k, unit in enumerate(("cm", "%")):
+        if unit in measures:
+            out[NUMBER_FEATURES - 4 + 2 * k] = 1.0
+            out[NUMBER_FEATURES - 3 + 2 * k] = measures[unit] / 100.0
     return out
 
 
