@@ -36,11 +36,12 @@ from aipparel.model.designer import (
     DesignCodec,
     Designer,
     DesignerConfig,
+    EditorConfig,
     build_design,
     plan_input,
     structural_parameters,
 )
-from aipparel.model.planner import NUMBER_FEATURES, PlannerConfig, text_numbers
+from aipparel.model.planner import NUMBER_FEATURES, PlannerConfig, text_input
 from aipparel.model.tasks import TASKS
 from aipparel.train.planner import (
     PlannerData,
@@ -131,7 +132,7 @@ def _garments(shards, split: str, n: int):
 
 def _with_numbers(pooled: np.ndarray, text: str) -> np.ndarray:
     """An instruction's editor input: its pooled states and its numbers."""
-    return np.concatenate([pooled, text_numbers(text)])
+    return text_input(EditorConfig(numbers=NUMBER_FEATURES), pooled, text)
 
 
 def _with_plans(planner, data: PlannerData, rows: np.ndarray, batch: int = 2048) -> None:
@@ -396,7 +397,6 @@ def train_design_edits(
     from aipparel.model.designer import (
         DesignEditor,
         DesignReader,
-        EditorConfig,
         ReaderConfig,
         pattern_features,
         source_codes,
