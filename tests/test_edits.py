@@ -533,6 +533,10 @@ def test_pants_band_words_are_the_measured_ones(length: float, change: str) -> N
             assert f"{before} into {after}" in f, f
         if " into " in r:
             assert f"{after} into {before}" in r, r
+    # a wrong band is flagged, in the trousers' words
+    wrong = "knee-length shorts" if after != "knee-length shorts" else "full-length trousers"
+    found = check_edits.check_edit(src, dst, m.rule, f"Turn the {before} into {wrong}.", r)
+    assert found and all("skirt" not in x for x in found), found
 
 
 def test_symmetry_names_every_difference() -> None:

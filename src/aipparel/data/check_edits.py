@@ -311,8 +311,11 @@ _HALVES = re.compile(
     r"left shoulder strap|left sleeve|left front|left back)\b"
 )
 _SLEEVE_BAND = re.compile(r"\b(cap|short|elbow-length|three-quarter|long) sleeves?\b")
-_SKIRT_BAND = re.compile(r"\b(micro-mini|mini|knee-length|midi|maxi|floor-length)\b")
-_PANTS_BAND = re.compile(r"\b(short|knee-length|cropped|full-length) (?:trousers|pants)\b")
+# a band word before "shorts", "trousers" or "pants" is the trousers' (PANTS_LENGTHS)
+_SKIRT_BAND = re.compile(
+    r"\b(micro-mini|mini|knee-length|midi|maxi|floor-length)\b(?! (?:shorts|trousers|pants)\b)"
+)
+_PANTS_BAND = re.compile(r"\b(short|knee-length|cropped|full-length) (?:trousers|pants|shorts)\b")
 _NECK_SHAPES = re.compile(
     r"\b(v-neckline|v-shaped|v-back|square|squared|round|rounded|scoop|curvy|wavy|"
     r"trapezoid|sweetheart|s-curve|s-curved|curved back|arched)\b"
